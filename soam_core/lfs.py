@@ -1,0 +1,74 @@
+"""Local feature size of a sampled surface, by the shrinking-ball method.
+
+For each sample p with unit normal n, the largest ball that touches p and
+contains no sample is found on both sides of the surface (Ma, Bae & Kim,
+"3D medial axis point approximation using nearest neighbors and the normal
+field", The Visual Computer 28, 2012): start from a huge ball tangent at p
+and repeatedly shrink it to pass through the nearest sample inside it.  The
+smaller of the two radii approximates p's distance to the medial axis, the
+local feature size (LFS): small at thin parts, small holes and tight bends.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = ["vertex_normals", "shrinking_ball_radii", "mesh_local_feature_size"]
+
+
+def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals ((n, 3) float, unit length; zero where undefined)."""
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    N = np.zeros_like(V)
+    for c in range(3):
+        np.add.at(N, F[:, c], fn)
+    ln = np.linalg.norm(N, axis=1, keepdims=True)
+    return np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
+
+
+def shrinking_ball_radii(P: np.ndarray, N: np.ndarray, *, r_init: float | None = None,
+                         iterations: int = 30, tree: cKDTree | None = None) -> np.ndarray:
+    """Radius of the empty ball tangent at each point on the side of ``+N``.
+
+    Radii are capped at ``r_init`` (default: a quarter of the bounding box's
+    major side, far above any insertion threshold); points whose normal is
+    zero get ``r_init``.
+    """
+    P = np.asarray(P, dtype=np.float64)
+    if tree is None:
+        tree = cKDTree(P)
+    if r_init is None:
+        r_init = 0.25 * float(np.max(P.max(axis=0) - P.min(axis=0)))
+    r = np.full(len(P), r_init)
+    active = np.linalg.norm(N, axis=1) > 0
+    idx = np.nonzero(active)[0]
+    tol = 1e-9 * r_init
+    for _ in range(iterations):
+        if len(idx) == 0:
+            break
+        c = P[idx] + N[idx] * r[idx, None]
+        dist, nn = tree.query(c, k=2, workers=-1)
+        # nearest sample that is not p itself
+        q = np.where(nn[:, 0] == idx, nn[:, 1], nn[:, 0])
+        dq = np.where(nn[:, 0] == idx, dist[:, 1], dist[:, 0])
+        inside = dq < r[idx] - tol
+        d = P[idx] - P[q]
+        dn = -(d * N[idx]).sum(axis=1)  # component of (q - p) along +N
+        ok = inside & (dn > 0)
+        new_r = np.where(ok, (d * d).sum(axis=1) / (2 * np.where(dn > 0, dn, 1)), r[idx])
+        new_r = np.minimum(new_r, r[idx])
+        changed = ok & (new_r < r[idx] - tol)
+        r[idx] = new_r
+        idx = idx[changed]
+    return r
+
+
+def mesh_local_feature_size(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """LFS estimate at each vertex of a triangle mesh ((n,) float, same units as V)."""
+    V = np.asarray(V, dtype=np.float64)
+    N = vertex_normals(V, np.asarray(F, dtype=np.int64))
+    tree = cKDTree(V)
+    r_out = shrinking_ball_radii(V, N, tree=tree)
+    r_in = shrinking_ball_radii(V, -N, tree=tree)
+    return np.minimum(r_in, r_out)

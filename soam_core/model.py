@@ -1,0 +1,422 @@
+"""The SOAM estimator: scikit-learn style ``fit`` / ``partial_fit`` around the kernels."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from . import _kernels as K
+from .params import SOAMParams
+from .snapshot import Snapshot
+from .states import N_STATES, UnitState
+from .topology import triangles_from_edges
+
+__all__ = ["SOAM", "NotFittedError"]
+
+_EXEMPT = {"regular": 0, "stable": 1, "none": 2}
+_RECOVERY = {"regular": 0, "disk": 1}
+
+
+class NotFittedError(RuntimeError):
+    """The network has not seen any signal yet."""
+
+
+def _pow2(n: int) -> int:
+    return 1 << max(4, int(n - 1).bit_length())
+
+
+class SOAM:
+    """Self-Organizing Adaptive Map (Piastra, 2009).
+
+    Parameters
+    ----------
+    params : SOAMParams, default: the "default" preset
+        Algorithm parameters (the paper's symbols).
+    random_state : int, numpy Generator or None
+        Seed of the generator that ``fit`` draws signals with, and that picks
+        the two initial units.  The same seed gives the same run.
+    scale_to : float or None, default: 256
+        ``fit`` (and the first ``partial_fit``) rescale the input so that its
+        bounding box's major side is this ([P09] §V).  None: use the
+        coordinates as given (they must already be at that scale).
+    capacity : int, default: 1024
+        Initial number of unit slots; grown by doubling.
+    brute_force : bool, default: False
+        Search the two nearest units by a linear scan instead of the grid
+        (for benchmarks and cross-checks only).
+
+    Attributes
+    ----------
+    n_units_ : int
+    n_signals_ : int
+        Signals processed so far.
+    scale_, offset_ : float, (d,) float64
+        ``working = (original - offset_) * scale_``.
+    """
+
+    def __init__(self, params: SOAMParams | None = None, *, random_state=None,
+                 scale_to: float | None = 256.0, capacity: int = 1024,
+                 brute_force: bool = False):
+        self.params = params
+        self.random_state = random_state
+        self.scale_to = scale_to
+        self.capacity = capacity
+        self.brute_force = brute_force
+
+    # ---------------------------------------------------------------- sklearn API
+    def get_params(self, deep: bool = True) -> dict:
+        return {"params": self.params, "random_state": self.random_state,
+                "scale_to": self.scale_to, "capacity": self.capacity,
+                "brute_force": self.brute_force}
+
+    def set_params(self, **kw) -> "SOAM":
+        """Change constructor arguments; a new ``params`` applies from the next signal."""
+        for k, v in kw.items():
+            if k not in self.get_params():
+                raise ValueError(f"unknown argument {k!r}")
+            if k == "params" and v is not None and not isinstance(v, SOAMParams):
+                raise TypeError("params must be a SOAMParams")
+            if k == "params" and v is not None and hasattr(self, "_st") and \
+                    v.dim != self._p.dim:
+                raise ValueError("dim cannot change on a running network; reset it")
+            setattr(self, k, v)
+        if "params" in kw and hasattr(self, "_st"):
+            self._p = self.params or SOAMParams()
+        return self
+
+    def _rng(self) -> np.random.Generator:
+        if not hasattr(self, "_rng_"):
+            rs = self.random_state
+            self._rng_ = rs if isinstance(rs, np.random.Generator) else np.random.default_rng(rs)
+        return self._rng_
+
+    def fit(self, X, y=None, *, max_signals: int = 1_000_000, lfs=None,
+            batch: int = 65536) -> "SOAM":
+        """Grow a new network on the finite sample ``X`` ((n, d) float).
+
+        Signals are drawn from ``X`` uniformly with replacement (the paper's
+        protocol) until all units are stable (and held for
+        ``params.convergence_hold`` signals) or ``max_signals`` were used.
+        """
+        self.reset()
+        X = self._check_X(X, first=True)
+        Xw = self._to_working(X)
+        L = None if lfs is None else np.asarray(lfs, dtype=np.float64)
+        rng = self._rng()
+        done = 0
+        while done < max_signals:
+            m = min(batch, max_signals - done)
+            idx = rng.integers(0, len(Xw), size=m)
+            self._feed(Xw[idx], None if L is None else L[idx], stop_on_convergence=True)
+            done += m
+            if self.converged_:
+                break
+        return self
+
+    def partial_fit(self, X, y=None, *, lfs=None, stop_on_convergence: bool = False) -> "SOAM":
+        """Feed the signals ``X`` ((n, d) float) in order, one iteration each."""
+        first = not hasattr(self, "_st")
+        X = self._check_X(X, first=first)
+        self._feed(self._to_working(X), lfs, stop_on_convergence=stop_on_convergence)
+        return self
+
+    def reset(self) -> "SOAM":
+        """Forget the network (and the generator's position): the next fit starts afresh."""
+        for a in ("_st", "_rng_", "scale_", "offset_", "n_features_in_"):
+            if hasattr(self, a):
+                delattr(self, a)
+        return self
+
+    # ---------------------------------------------------------------- input
+    def _check_X(self, X, first: bool) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2:
+            raise ValueError(f"X must be a 2-D array of points, got shape {X.shape}")
+        if X.shape[1] < 2:
+            raise ValueError(f"points need at least 2 coordinates, got {X.shape[1]}")
+        if not np.isfinite(X).all():
+            raise ValueError("X contains NaN or infinite coordinates")
+        if not first and X.shape[1] != self.n_features_in_:
+            raise ValueError(f"X has {X.shape[1]} features, but SOAM is expecting "
+                             f"{self.n_features_in_} features")
+        if first:
+            if len(X) < 2:
+                raise ValueError("need at least 2 points to start a network")
+            self.n_features_in_ = X.shape[1]
+            if self.scale_to is None:
+                self.scale_, self.offset_ = 1.0, np.zeros(X.shape[1])
+            else:
+                lo, hi = X.min(axis=0), X.max(axis=0)
+                side = float((hi - lo).max())
+                if side <= 0:
+                    raise ValueError("all points are identical")
+                self.scale_ = float(self.scale_to) / side
+                self.offset_ = lo
+        return X
+
+    def _to_working(self, X: np.ndarray) -> np.ndarray:
+        if self.scale_ == 1.0 and not self.offset_.any():
+            return np.ascontiguousarray(X)
+        return np.ascontiguousarray((X - self.offset_) * self.scale_)
+
+    # ---------------------------------------------------------------- state
+    def _allocate(self, d: int, C: int, Kdeg: int = 24) -> None:
+        st = {}
+        st["pos"] = np.zeros((C, d))
+        st["firing"] = np.ones(C)
+        st["thr"] = np.zeros(C)
+        st["state"] = np.zeros(C, dtype=np.int8)
+        st["last_win"] = np.zeros(C, dtype=np.int64)
+        st["alive"] = np.zeros(C, dtype=np.bool_)
+        st["counts"] = np.zeros(N_STATES, dtype=np.int64)
+        st["nbr"] = np.full((C, Kdeg), -1, dtype=np.int64)
+        st["age"] = np.zeros((C, Kdeg), dtype=np.int64)
+        st["deg"] = np.zeros(C, dtype=np.int64)
+        M = _pow2(2 * C)
+        st["head"] = np.full(M, -1, dtype=np.int64)
+        st["nxt"] = np.full(C, -1, dtype=np.int64)
+        st["prv"] = np.full(C, -1, dtype=np.int64)
+        st["bucket"] = np.full(C, -1, dtype=np.int64)
+        st["free"] = np.zeros(C, dtype=np.int64)
+        st["mark"] = np.zeros(C, dtype=np.int64)
+        st["loc"] = np.zeros(C, dtype=np.int64)
+        cnt = np.zeros(K.N_CNT, dtype=np.int64)
+        cnt[K.C_FIRSTCONV] = -1
+        cnt[K.C_STABLESINCE] = -1
+        st["cnt"] = cnt
+        self._st = st
+        self._cell = None
+        self._cell_n = 0
+
+    def _grow_capacity(self) -> None:
+        st = self._st
+        C = st["pos"].shape[0]
+        C2 = 2 * C
+        for k in ("pos", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
+                  "nxt", "prv", "bucket", "free", "mark", "loc"):
+            a = st[k]
+            fill = -1 if k in ("nbr", "nxt", "prv", "bucket") else (1 if k == "firing" else 0)
+            new = np.full((C2,) + a.shape[1:], fill, dtype=a.dtype)
+            new[:C] = a
+            st[k] = new
+        st["head"] = np.full(_pow2(2 * C2), -1, dtype=np.int64)
+        self._regrid(force=True)
+
+    def _grow_degree(self) -> None:
+        st = self._st
+        C, Kd = st["nbr"].shape
+        for k, fill in (("nbr", -1), ("age", 0)):
+            new = np.full((C, Kd + 16), fill, dtype=np.int64)
+            new[:, :Kd] = st[k]
+            st[k] = new
+
+    def _mean_edge_length(self) -> float:
+        st = self._st
+        hi = st["cnt"][K.C_HIWATER]
+        nbr = st["nbr"][:hi]
+        i, a = np.nonzero(nbr >= 0)
+        if len(i) == 0:
+            return 0.0
+        j = nbr[i, a]
+        return float(np.linalg.norm(st["pos"][i] - st["pos"][j], axis=1).mean())
+
+    def _regrid(self, force: bool = False) -> None:
+        st = self._st
+        n = int(st["cnt"][K.C_NALIVE])
+        p = self._p
+        if not force and self._cell is not None and 0.8 * self._cell_n <= n <= 1.25 * self._cell_n:
+            return
+        h = self._mean_edge_length()
+        if not h > 0:
+            h = p.R / 2
+        h = float(np.clip(h, 0.25, 4 * p.R))
+        if not force and self._cell is not None and 0.75 < h / self._cell < 1.33:
+            self._cell_n = n
+            return
+        self._cell = h
+        self._cell_n = n
+        K.grid_rebuild(st["pos"], st["alive"], st["cnt"][K.C_HIWATER], h, st["head"],
+                       st["nxt"], st["prv"], st["bucket"])
+
+    def _packed_params(self):
+        p = self._p
+        fp = np.zeros(K.N_FP)
+        fp[K.F_R] = p.R
+        fp[K.F_RMIN] = self.r_min_
+        fp[K.F_ALPHA_H] = p.alpha_h
+        fp[K.F_TF] = p.T_f
+        fp[K.F_TAU_F] = p.tau_f
+        fp[K.F_TAU_FN] = p.tau_fn
+        fp[K.F_TAU_RHAB] = p.tau_r_hab
+        fp[K.F_TAU_RDIS] = p.tau_r_dis
+        fp[K.F_ETA_B] = p.eta_b
+        fp[K.F_ETA_N] = p.eta_n
+        fp[K.F_ETA_STABLE] = p.eta_stable
+        fp[K.F_ALPHA_R] = 1.0 / (p.R - self.r_min_)
+        fp[K.F_CELL] = self._cell
+        fp[K.F_LFS] = p.lfs_factor
+        ip = np.zeros(K.N_IP, dtype=np.int64)
+        ip[K.I_DIM] = p.dim
+        ip[K.I_TAGE] = p.T_age
+        ip[K.I_EXEMPT] = _EXEMPT[p.aging_exemption]
+        ip[K.I_RECOVERY] = _RECOVERY[p.threshold_recovery]
+        ip[K.I_FACE] = int(p.face_completion)
+        ip[K.I_BSTABLE] = int(p.boundary_stable)
+        ip[K.I_INACT] = p.inactivity_limit
+        ip[K.I_MAXUNITS] = p.max_units
+        ip[K.I_HOLD] = p.convergence_hold
+        ip[K.I_BRUTE] = int(self.brute_force)
+        return fp, ip
+
+    @property
+    def r_min_(self) -> float:
+        """The r_min in force: the parameter, or the value derived from the sample."""
+        p = self._p
+        derived = getattr(self, "r_min_override", None)
+        return float(max(p.r_min, derived)) if derived else p.r_min
+
+    def _feed(self, X: np.ndarray, L, stop_on_convergence: bool) -> int:
+        if not hasattr(self, "_st"):
+            self._p = self.params or SOAMParams()
+            if self.r_min_ >= self._p.R:
+                raise ValueError(f"derived r_min {self.r_min_:.3g} is not below R = {self._p.R}")
+            self._allocate(X.shape[1], max(16, int(self.capacity)))
+            st = self._st
+            self._cell = self._p.R / 2
+            self._cell_n = 2
+            for i in range(2):
+                K.add_unit(X[i], self._p.R, st["pos"], st["firing"], st["thr"], st["state"],
+                           st["last_win"], st["alive"], st["counts"], st["deg"], self._cell,
+                           st["head"], st["nxt"], st["prv"], st["bucket"], st["free"], st["cnt"])
+            X = X[2:]
+            if L is not None:
+                L = np.asarray(L)[2:]
+        if L is None:
+            L = np.full(len(X), np.inf)
+        L = np.ascontiguousarray(L, dtype=np.float64)
+        if len(L) != len(X):
+            raise ValueError("lfs must have one value per signal")
+        st = self._st
+        k, n = 0, len(X)
+        while k < n:
+            fp, ip = self._packed_params()
+            ip[K.I_STOP] = int(stop_on_convergence)
+            # bounded chunks so the grid follows the network's density
+            stop = min(n, k + 20000)
+            k, status = K.run_signals(X, L, k, stop, fp, ip, st["pos"], st["firing"], st["thr"],
+                                      st["state"], st["last_win"], st["alive"], st["counts"],
+                                      st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
+                                      st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
+                                      st["cnt"])
+            if status == K.STATUS_NEED_CAPACITY:
+                self._grow_capacity()
+            elif status == K.STATUS_NEED_DEGREE:
+                self._grow_degree()
+            else:
+                self._regrid()
+                if status == K.STATUS_CONVERGED:
+                    break
+        return k
+
+    # ---------------------------------------------------------------- fitted views
+    def _check_fitted(self):
+        if not hasattr(self, "_st"):
+            raise NotFittedError("this SOAM has not seen any signal yet; call fit or partial_fit")
+
+    @property
+    def n_units_(self) -> int:
+        self._check_fitted()
+        return int(self._st["cnt"][K.C_NALIVE])
+
+    @property
+    def n_signals_(self) -> int:
+        self._check_fitted()
+        return int(self._st["cnt"][K.C_TICK])
+
+    @property
+    def counts_(self) -> np.ndarray:
+        self._check_fitted()
+        return self._st["counts"].copy()
+
+    @property
+    def first_convergence_(self) -> int:
+        self._check_fitted()
+        return int(self._st["cnt"][K.C_FIRSTCONV])
+
+    @property
+    def converged_(self) -> bool:
+        """All units stable now (stored states), held for ``convergence_hold`` signals."""
+        if not hasattr(self, "_st"):
+            return False
+        c = self._st["cnt"]
+        return bool(c[K.C_STABLESINCE] >= 0 and
+                    c[K.C_TICK] - c[K.C_STABLESINCE] >= self._p.convergence_hold)
+
+    def _alive_index(self) -> np.ndarray:
+        st = self._st
+        return np.nonzero(st["alive"][: st["cnt"][K.C_HIWATER]])[0]
+
+    def _compact_edges(self, idx: np.ndarray) -> np.ndarray:
+        st = self._st
+        remap = np.full(st["pos"].shape[0], -1, dtype=np.int64)
+        remap[idx] = np.arange(len(idx))
+        nbr = st["nbr"][idx]
+        i, a = np.nonzero(nbr >= 0)
+        j = remap[nbr[i, a]]
+        i = np.arange(len(idx))[i]
+        keep = i < j
+        return np.stack([i[keep], j[keep]], axis=1).astype(np.int32)
+
+    def snapshot(self, *, triangles: bool = True) -> Snapshot:
+        """A read-only copy of the network (safe to send to another thread)."""
+        self._check_fitted()
+        st = self._st
+        idx = self._alive_index()
+        edges = self._compact_edges(idx)
+        n = len(idx)
+        if triangles and self._p.dim == 2:
+            tris = triangles_from_edges(n, edges)
+        else:
+            tris = np.zeros((0, 3), dtype=np.int32)
+        c = st["cnt"]
+        return Snapshot.build(
+            signals=int(c[K.C_TICK]), positions=st["pos"][idx].copy(), edges=edges,
+            triangles=tris, states=st["state"][idx].copy(), firing=st["firing"][idx].copy(),
+            thresholds=st["thr"][idx].copy(), last_win=st["last_win"][idx].copy(),
+            counts=st["counts"].copy(), converged=self.converged_,
+            first_convergence=int(c[K.C_FIRSTCONV]), params=self._p, scale=float(self.scale_),
+            offset=np.asarray(self.offset_, dtype=np.float64).copy(),
+            stats={"insertions": int(c[K.C_INSERTIONS]), "removals": int(c[K.C_REMOVALS]),
+                   "r_min": self.r_min_, "cell": float(self._cell)})
+
+    def link_types_(self) -> np.ndarray:
+        """Link type (soam_core.linktypes code) of every unit, computed afresh, compacted."""
+        self._check_fitted()
+        st = self._st
+        hi = int(st["cnt"][K.C_HIWATER])
+        lt = K.all_link_types(st["nbr"], st["deg"], st["alive"], hi, self._p.dim, st["mark"],
+                              st["loc"], st["cnt"])
+        return lt[self._alive_index()]
+
+
+_lock = threading.Lock()
+
+
+def warm_up() -> None:
+    """Compile (or load from cache) every kernel on a tiny input."""
+    with _lock:
+        rng = np.random.default_rng(0)
+        t = rng.uniform(0, 2 * np.pi, 400)
+        X = np.stack([np.cos(t), np.sin(t), 0.1 * np.sin(3 * t)], axis=1)
+        m = SOAM(SOAMParams(dim=1), random_state=0)
+        m.fit(X, max_signals=2000)
+        m.snapshot()
+        m.link_types_()
+        from .topology import analyse
+
+        s = m.snapshot()
+        analyse(s.n_units, s.edges, s.triangles, 2)
+
+
+UnitState  # re-exported name used in docs

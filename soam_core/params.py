@@ -1,0 +1,208 @@
+"""SOAM parameters: one frozen, validated value object, and the presets.
+
+Every numeric threshold assumes the input has been rescaled so that the
+major side of its bounding box is 256 ([P09] §V; spec §9).  Each field's
+``metadata`` carries its bounds, the paper's symbol and a description; the
+viewer builds its sliders from it and :meth:`SOAMParams.__post_init__`
+validates against it, so an invalid value can never reach the kernels.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+__all__ = ["SOAMParams", "PRESETS", "preset", "ParameterError", "AGING_EXEMPTIONS"]
+
+AGING_EXEMPTIONS = ("regular", "stable", "none")
+THRESHOLD_RECOVERY = ("regular", "disk")
+
+
+class ParameterError(ValueError):
+    """A parameter value is out of its documented range or inconsistent."""
+
+
+def _num(default, lo, hi, symbol, text, *, integer=False, open_lo=False, live=True):
+    return field(
+        default=default,
+        metadata={
+            "minimum": lo,
+            "maximum": hi,
+            "exclusive_minimum": open_lo,
+            "symbol": symbol,
+            "description": text,
+            "integer": integer,
+            "live": live,
+        },
+    )
+
+
+def _choice(default, choices, text, live=True):
+    return field(default=default, metadata={"choices": choices, "description": text, "live": live})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SOAMParams:
+    """Parameters of a Self-Organizing Adaptive Map.
+
+    Names follow the paper's symbols ([P09] §IV–V).  Change a value with
+    :meth:`replace`, which validates again.  ``live`` fields may be changed
+    while a network runs; the others (``dim``) need a new network.
+    """
+
+    dim: int = _num(2, 1, 2, "k", "Expected manifold dimension: 1 = curve, 2 = surface.",
+                    integer=True, live=False)
+    R: float = _num(25.0, 0.0, 1000.0, "R",
+                    "Initial and maximum insertion threshold (scale 256).", open_lo=True)
+    r_min: float = _num(0.5, 0.0, 1000.0, "r_min",
+                        "Minimum insertion threshold (scale 256).", open_lo=True)
+    r_min_spacing: float = _num(0.0, 0.0, 100.0, "c_s",
+                                "If > 0 and the input is a finite sample, r_min is raised to "
+                                "c_s times the median nearest-sample distance (0 = off).")
+    lfs_factor: float = _num(0.0, 0.0, 100.0, "c_lfs",
+                             "If > 0, a unit's insertion threshold is capped by c_lfs times the "
+                             "local feature size at the signal (0 = off, one global R).")
+    alpha_h: float = _num(1.3, 1.0, 100.0, "α_h",
+                          "Firing-counter habituation rate; the counter's floor is 1 − 1/α_h.",
+                          open_lo=True)
+    T_f: float = _num(0.243, 0.0, 1.0, "T_f",
+                      "Habituation threshold: a unit is habituated when f < T_f.", open_lo=True)
+    tau_f: float = _num(3.33, 1.0, 1000.0, "τ_f", "Firing-counter time constant of the winner.",
+                        open_lo=True)
+    tau_fn: float = _num(14.33, 1.0, 1000.0, "τ_f,n",
+                         "Firing-counter time constant of the winner's neighbours.", open_lo=True)
+    tau_r_hab: float = _num(3.0, 1.0, 1000.0, "τ_r,hab",
+                            "Time constant of the threshold decay (singular winners).",
+                            open_lo=True)
+    tau_r_dis: float = _num(9.0, 1.0, 1000.0, "τ_r,dis",
+                            "Time constant of the threshold recovery (regular winners).",
+                            open_lo=True)
+    eta_b: float = _num(0.5, 0.0, 1.0, "η_b", "Winner learning rate (multiplied by f_b).")
+    eta_n: float = _num(0.005, 0.0, 1.0, "η_n",
+                        "Neighbour learning rate (multiplied by f_n).")
+    eta_stable: float = _num(0.01, 0.0, 1.0, "η_stable",
+                             "Winner learning rate when the winner is stable (× f_b).")
+    T_age: int = _num(30, 1, 100000, "T_age", "Maximum connection age.", integer=True)
+    aging_exemption: str = _choice("regular", AGING_EXEMPTIONS,
+                                   "Which winners skip the aging of their connections.")
+    threshold_recovery: str = _choice("regular", THRESHOLD_RECOVERY,
+                                      "Which winners dishabituate r towards R: all regular "
+                                      "states [P09], or only disk/patch [JS].")
+    face_completion: bool = _choice(False, (False, True),
+                                    "Close a triangle whose third edge is missing when a "
+                                    "signal witnesses it (lab code option).")
+    boundary_stable: bool = _choice(False, (False, True),
+                                    "Count BOUNDARY units as stable (open surfaces).")
+    inactivity_limit: int = _num(50000, 0, 10**9, "T_inact",
+                                 "Delete units that have not won for this many signals "
+                                 "(0 = never).", integer=True)
+    max_units: int = _num(100000, 4, 10**7, "N_max", "Maximum number of units.", integer=True)
+    convergence_hold: int = _num(0, 0, 10**9, "H_conv",
+                                 "Signals all units must stay stable before the run stops.",
+                                 integer=True)
+
+    # ------------------------------------------------------------------ validation
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            md = f.metadata
+            if "choices" in md:
+                if v not in md["choices"]:
+                    raise ParameterError(
+                        f"{f.name} = {v!r} is not one of {', '.join(map(repr, md['choices']))}")
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParameterError(f"{f.name} = {v!r} is not a number")
+            if md.get("integer") and int(v) != v:
+                raise ParameterError(f"{f.name} = {v!r} must be an integer")
+            if not math.isfinite(v):
+                raise ParameterError(f"{f.name} = {v!r} is not finite")
+            lo, hi = md["minimum"], md["maximum"]
+            if v < lo or (md.get("exclusive_minimum") and v == lo) or v > hi:
+                lo_b = "(" if md.get("exclusive_minimum") else "["
+                raise ParameterError(f"{f.name} = {v!r} is outside {lo_b}{lo}, {hi}]")
+            if md.get("integer"):
+                object.__setattr__(self, f.name, int(v))
+            else:
+                object.__setattr__(self, f.name, float(v))
+        if self.r_min >= self.R:
+            raise ParameterError(f"r_min = {self.r_min} must be smaller than R = {self.R}")
+        floor = 1.0 - 1.0 / self.alpha_h
+        if self.T_f <= floor:
+            raise ParameterError(
+                f"T_f = {self.T_f} must be above the firing-counter floor 1 − 1/α_h = {floor:.6f}"
+                " or no unit ever habituates")
+        if self.alpha_h >= self.tau_f or self.alpha_h >= self.tau_fn:
+            raise ParameterError("α_h must be smaller than τ_f and τ_f,n (stable Euler step)")
+
+    # ------------------------------------------------------------------ helpers
+    def replace(self, **changes: Any) -> "SOAMParams":
+        """A copy with ``changes`` applied, validated again."""
+        unknown = set(changes) - set(self.field_names())
+        if unknown:
+            raise ParameterError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def alpha_r(self) -> float:
+        """Threshold rate α_r = 1 / (R − r_min) ([P09]; spec A3)."""
+        return 1.0 / (self.R - self.r_min)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def field_info(cls) -> dict[str, Mapping[str, Any]]:
+        """Name → metadata (bounds, symbol, description) for every field."""
+        return {f.name: dict(f.metadata, default=f.default) for f in dataclasses.fields(cls)}
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base: "SOAMParams | None" = None) -> "SOAMParams":
+        """Build from a mapping (e.g. JSON); unknown keys are an error."""
+        base = base or cls()
+        return base.replace(**dict(data))
+
+    def to_json(self, path) -> None:
+        from .export import atomic_write_text
+
+        atomic_write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+    @classmethod
+    def from_json(cls, path) -> "SOAMParams":
+        with open(path, encoding="utf-8") as fh:
+            try:
+                data = json.load(fh)
+            except json.JSONDecodeError as e:
+                raise ParameterError(f"{path}: line {e.lineno}: not valid JSON ({e.msg})") from None
+        if not isinstance(data, dict):
+            raise ParameterError(f"{path}: expected a JSON object of parameters")
+        data = data.get("params", data)
+        name = data.pop("preset", None) if isinstance(data, dict) else None
+        return cls.from_dict(data, base=preset(name) if name else None)
+
+
+#: The presets (spec §9.2).  "default" converges on the sample meshes.
+PRESETS: dict[str, SOAMParams] = {
+    "default": SOAMParams(),
+    # [P09] §V.C exactly: one parameter set for all the paper's experiments.
+    "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002),
+    # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
+    "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
+                        face_completion=True, threshold_recovery="disk"),
+}
+
+
+def preset(name: str) -> SOAMParams:
+    """The preset called ``name`` (see :data:`PRESETS`)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ParameterError(
+            f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}") from None

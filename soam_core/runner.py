@@ -1,0 +1,217 @@
+"""Running a SOAM on a source to the end, and what the end means.
+
+:func:`run` feeds signals until every unit is stable (held for
+``convergence_hold`` signals) or the budget is spent, then :func:`finish`
+re-evaluates every unit's link from scratch, builds the oriented complex,
+computes its topology and compares it with the input's own.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import _kernels as K
+from .model import SOAM
+from .params import SOAMParams
+from .snapshot import Snapshot
+from .sources import Source
+from .states import STATE_NAMES, UnitState
+from .topology import Topology, analyse, homeomorphic, orient_triangles
+
+__all__ = ["make_model", "run", "finish", "RunResult"]
+
+
+def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
+               brute_force: bool = False, capacity: int = 1024) -> SOAM:
+    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked)."""
+    p = params or SOAMParams()
+    m = SOAM(p, random_state=seed, scale_to=None, brute_force=brute_force, capacity=capacity)
+    if p.r_min_spacing > 0 and source.spacing:
+        m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
+    return m
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced.  ``report()`` is the JSON-ready summary."""
+
+    source: Source
+    params: SOAMParams
+    seed: int
+    snapshot: Snapshot
+    triangles: np.ndarray  # oriented where orientable
+    topology: Topology
+    link_types: np.ndarray
+    verified: bool
+    converged: bool
+    first_convergence: int
+    seconds: float
+    r_min_used: float
+    history: list = field(default_factory=list)  # (signals, counts(8)) per batch
+    diagnosis: dict | None = None
+
+    @property
+    def homeomorphic(self) -> bool | None:
+        if self.source.reference is None:
+            return None
+        return bool(self.converged and homeomorphic(self.topology, self.source.reference))
+
+    def report(self) -> dict:
+        s = self.snapshot
+        t = self.topology
+        ref = self.source.reference
+        return {
+            "input": self.source.describe(),
+            "dim": self.params.dim,
+            "seed": self.seed,
+            "converged": self.converged,
+            "verified": self.verified,
+            "signals": s.signals,
+            "first_convergence": self.first_convergence if self.first_convergence >= 0 else None,
+            "units": s.n_units,
+            "edges": int(len(s.edges)),
+            "triangles": int(len(self.triangles)),
+            "euler": t.euler,
+            "orientable": t.orientable,
+            "components": t.n_components,
+            "genus": t.genus,
+            "closed": t.closed,
+            "reference": None if ref is None else {
+                "euler": ref.euler, "orientable": ref.orientable,
+                "components": ref.n_components, "genus": ref.genus},
+            "homeomorphic": self.homeomorphic,
+            "counts": s.counts_by_name(),
+            "seconds": round(self.seconds, 3),
+            "signals_per_second": round(s.signals / self.seconds) if self.seconds > 0 else None,
+            "r_min_used": self.r_min_used,
+            "params": self.params.to_dict(),
+            "diagnosis": self.diagnosis,
+        }
+
+    def verdict(self) -> str:
+        r = self.report()
+        g = "-" if r["genus"] is None else r["genus"]
+        h = {True: "yes", False: "NO", None: "n/a (no reference)"}[r["homeomorphic"]]
+        head = "converged" if r["converged"] else "NOT converged"
+        line = (f"{self.source.name}: {head} after {r['signals']:,} signals, {r['units']} units, "
+                f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
+                f"genus {g}, homeomorphic to the input: {h}")
+        if r["reference"] and r["homeomorphic"] is False and r["converged"]:
+            line += f" (input χ = {r['reference']['euler']})"
+        return line
+
+    def save_network(self, path) -> None:
+        from .export import save_network
+
+        s = self.snapshot
+        save_network(path, s.original_positions(), s.edges, self.triangles, s.states,
+                     self.params.dim, firing=s.firing, thresholds=s.thresholds)
+
+
+def _fresh_ok(link_types: np.ndarray, dim: int) -> np.ndarray:
+    """Units whose link, computed now, is a disk's (a closed manifold's neighbourhood)."""
+    return link_types == K.LINK_SPHERE
+
+
+def diagnose(snapshot: Snapshot, history: list, link_types: np.ndarray) -> dict:
+    """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
+    c = snapshot.counts
+    n = max(1, snapshot.n_units)
+    tail = history[-max(1, len(history) // 4):]
+    def persistent(state):
+        return bool(tail) and all(h[1][state] > 0 for h in tail)
+    holes = [UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY]
+    pers = {STATE_NAMES[s]: int(c[s]) for s in list(UnitState) if persistent(s)
+            and s != UnitState.PATCH}
+    sing = int(c[UnitState.SINGULAR])
+    conn = int(sum(c[s] for s in holes))
+    P = snapshot.original_positions()
+    st = snapshot.states
+    if persistent(UnitState.SINGULAR) and sing >= max(3, 0.01 * n):
+        symptom = ("b", "persistent singular and connected units: noise, or the input is not "
+                        "a manifold in this space")
+        where_mask = st == UnitState.SINGULAR
+    elif any(persistent(s) for s in holes):
+        symptom = ("a", "persistent connected units (holes): the sample is too sparse for the "
+                        "network's density, or r_min is too low")
+        where_mask = np.isin(st, np.array(holes, dtype=np.int8))
+    elif sing or conn:
+        symptom = ("transient", "not yet stable: the budget ran out while the network was "
+                                "still changing (edge flips or growth)")
+        where_mask = st != UnitState.PATCH
+    else:
+        symptom = ("none", "no unstable unit left")
+        where_mask = np.zeros(len(st), bool)
+    where = P[where_mask]
+    return {
+        "symptom": symptom[0],
+        "explanation": symptom[1],
+        "persistent_states": pers,
+        "unstable_units": int((st != UnitState.PATCH).sum()),
+        "where": {
+            "units": int(where_mask.sum()),
+            "centroid": where.mean(axis=0).round(4).tolist() if len(where) else None,
+            "bbox_min": where.min(axis=0).round(4).tolist() if len(where) else None,
+            "bbox_max": where.max(axis=0).round(4).tolist() if len(where) else None,
+            "sample": where[:20].round(4).tolist(),
+        },
+    }
+
+
+def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0.0,
+           history=None) -> RunResult:
+    """Re-check every unit from scratch and compute the result's topology."""
+    snap = model.snapshot()
+    lt = model.link_types_()
+    fresh = _fresh_ok(lt, params.dim)
+    stable = np.isin(snap.states, [UnitState.PATCH] +
+                     ([UnitState.BOUNDARY] if params.boundary_stable else []))
+    if params.boundary_stable:
+        fresh = fresh | (lt == K.LINK_HALF_SPHERE)
+    verified = bool(snap.n_units > 0 and fresh.all() and stable.all())
+    converged = bool(model.converged_ and verified)
+    if params.dim == 2:
+        tris, _ = orient_triangles(snap.triangles)
+    else:
+        tris = np.zeros((0, 3), dtype=np.int32)
+    topo = analyse(snap.n_units, snap.edges, tris, params.dim)
+    history = history or []
+    res = RunResult(source=source, params=params, seed=seed, snapshot=snap, triangles=tris,
+                    topology=topo, link_types=lt, verified=verified, converged=converged,
+                    first_convergence=model.first_convergence_, seconds=seconds,
+                    r_min_used=model.r_min_, history=history)
+    if not converged:
+        res.diagnosis = diagnose(snap, history, lt)
+    return res
+
+
+def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
+        max_signals: int = 3_000_000, batch: int = 50_000,
+        progress: Callable[[SOAM, float], None] | None = None,
+        model: SOAM | None = None) -> RunResult:
+    """Grow a SOAM on ``source`` until all units are stable or ``max_signals``.
+
+    ``progress(model, elapsed_seconds)`` is called after every batch.
+    """
+    p = params or SOAMParams()
+    m = model or make_model(source, p, seed=seed)
+    rng = np.random.default_rng(seed)
+    history = []
+    t0 = time.perf_counter()
+    done = 0
+    while done < max_signals:
+        n = min(batch, max_signals - done)
+        X, L = source.sample(n, rng)
+        m.partial_fit(X, lfs=L, stop_on_convergence=True)
+        done = m.n_signals_
+        history.append((done, m.counts_))
+        if progress is not None:
+            progress(m, time.perf_counter() - t0)
+        if m.converged_:
+            break
+    seconds = time.perf_counter() - t0
+    return finish(m, source, p, seed=seed, seconds=seconds, history=history)

@@ -1,0 +1,284 @@
+"""Where signals come from: finite point sets, meshes and built-in shapes.
+
+Every source works in the *working* coordinates of the paper: the input is
+rescaled so that the major side of its bounding box is 256 ([P09] §V), and
+``original = working / scale + offset``.  Randomness comes only from the
+``numpy.random.Generator`` passed to :meth:`Source.sample`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .topology import Component, Topology, analyse
+
+__all__ = ["Source", "PointSetSource", "MeshSource", "ShapeSource", "SHAPES", "make_shape",
+           "BOX_SIDE"]
+
+BOX_SIDE = 256.0
+
+
+def _normaliser(lo: np.ndarray, hi: np.ndarray) -> tuple[float, np.ndarray]:
+    side = float(np.max(hi - lo))
+    return BOX_SIDE / side, np.asarray(lo, dtype=np.float64)
+
+
+class Source:
+    """Base class.  Subclasses set the attributes below and implement ``sample``.
+
+    Attributes
+    ----------
+    name : str
+    ambient_dim : int
+        d, the dimension of the space the points live in.
+    dim_hint : int
+        Manifold dimension this input is meant for (1 curve, 2 surface).
+    reference : Topology or None
+        The input's own topology (χ, orientability per component), if known.
+    scale, offset : float, (d,) float64
+        ``working = (original - offset) * scale``.
+    spacing : float or None
+        Median distance between a sample and its nearest other sample
+        (working units), for finite samples; None for fresh samples.
+    n_points : int or None
+        Size of the finite sample.
+    expect_manifold : bool
+        False for inputs that are not a manifold in their space (the Klein
+        bottle immersed in R^3): no run is expected to converge.
+    """
+
+    name: str = "source"
+    ambient_dim: int = 3
+    dim_hint: int = 2
+    reference: Topology | None = None
+    scale: float = 1.0
+    offset: np.ndarray
+    spacing: float | None = None
+    n_points: int | None = None
+    expect_manifold: bool = True
+    faces: np.ndarray | None = None
+
+    def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` signals (n, d) in working coordinates, and the local feature
+        size at each ((n,) float, ``inf`` where unknown)."""
+        raise NotImplementedError
+
+    def display_points(self, max_points: int = 20000, seed: int = 0) -> np.ndarray:
+        """Up to ``max_points`` input points (working coordinates), for drawing."""
+        X, _ = self.sample(max_points, np.random.default_rng(seed))
+        return X
+
+    def describe(self) -> dict:
+        return {"name": self.name, "ambient_dim": self.ambient_dim, "dim_hint": self.dim_hint,
+                "points": self.n_points, "spacing": self.spacing,
+                "scale": self.scale, "offset": np.asarray(self.offset).tolist()}
+
+
+def median_spacing(points: np.ndarray, max_points: int = 50000, seed: int = 0) -> float:
+    """Median nearest-other-point distance (ignoring exact duplicates)."""
+    P = points
+    if len(P) > max_points:
+        P = P[np.random.default_rng(seed).choice(len(P), max_points, replace=False)]
+    tree = cKDTree(points)
+    d, _ = tree.query(P, k=min(4, len(points)))
+    d = np.where(d > 0, d, np.inf)[:, 1:].min(axis=1)
+    d = d[np.isfinite(d)]
+    return float(np.median(d)) if len(d) else 0.0
+
+
+class PointSetSource(Source):
+    """A finite sample: signals are its points drawn uniformly with replacement."""
+
+    def __init__(self, points: np.ndarray, *, name: str = "points", dim_hint: int = 2,
+                 reference: Topology | None = None, lfs: np.ndarray | None = None,
+                 normalise: bool = True):
+        P = np.asarray(points, dtype=np.float64)
+        self.name = name
+        self.ambient_dim = P.shape[1]
+        self.dim_hint = dim_hint
+        self.reference = reference
+        if normalise:
+            self.scale, self.offset = _normaliser(P.min(axis=0), P.max(axis=0))
+        else:
+            self.scale, self.offset = 1.0, np.zeros(P.shape[1])
+        self.points = np.ascontiguousarray((P - self.offset) * self.scale)
+        self.n_points = len(P)
+        self.spacing = median_spacing(self.points)
+        self.lfs = None if lfs is None else np.asarray(lfs, dtype=np.float64) * self.scale
+
+    def sample(self, n, rng):
+        idx = rng.integers(0, self.n_points, size=n)
+        L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
+        return self.points[idx], L
+
+    def display_points(self, max_points=20000, seed=0):
+        if self.n_points <= max_points:
+            return self.points
+        idx = np.random.default_rng(seed).choice(self.n_points, max_points, replace=False)
+        return self.points[np.sort(idx)]
+
+
+class MeshSource(PointSetSource):
+    """A triangle mesh: its vertices are the sample (the paper's protocol), or,
+    with ``sampling="surface"``, fresh area-uniform points on its triangles."""
+
+    def __init__(self, vertices, faces, *, name="mesh", sampling="vertices", lfs=None):
+        V = np.asarray(vertices, dtype=np.float64)
+        F = np.asarray(faces, dtype=np.int64)
+        ref = analyse(len(V), np.zeros((0, 2), np.int64), F, 2)
+        super().__init__(V, name=name, dim_hint=2, reference=ref, lfs=lfs)
+        self.faces = F
+        self.sampling = sampling
+        if sampling == "surface":
+            W = self.points
+            a = W[F[:, 1]] - W[F[:, 0]]
+            b = W[F[:, 2]] - W[F[:, 0]]
+            area = 0.5 * np.linalg.norm(np.cross(a, b), axis=1) if W.shape[1] == 3 else \
+                0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1) - (a * b).sum(1) ** 2))
+            self._cdf = np.cumsum(area) / area.sum()
+            self.spacing = None
+
+    def sample(self, n, rng):
+        if self.sampling != "surface":
+            return super().sample(n, rng)
+        t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)
+        r1 = np.sqrt(rng.random(n))[:, None]
+        r2 = rng.random(n)[:, None]
+        W = self.points
+        F = self.faces[t]
+        X = (1 - r1) * W[F[:, 0]] + r1 * (1 - r2) * W[F[:, 1]] + r1 * r2 * W[F[:, 2]]
+        if self.lfs is not None:
+            L = np.minimum(np.minimum(self.lfs[F[:, 0]], self.lfs[F[:, 1]]), self.lfs[F[:, 2]])
+        else:
+            L = np.full(n, np.inf)
+        return X, L
+
+    def describe(self):
+        d = super().describe()
+        d["faces"] = int(len(self.faces))
+        d["sampling"] = self.sampling
+        return d
+
+
+# ============================================================================ shapes
+@dataclass(frozen=True)
+class ShapeSpec:
+    name: str
+    description: str
+    dim: int  # 1 curve, 2 surface
+    ambient: int
+    fn: Callable  # (u[, v]) arrays -> (n, ambient) points
+    ranges: tuple  # ((u0,u1)[, (v0,v1)])
+    reference: tuple  # per component (euler, orientable)
+    manifold: bool = True
+
+
+def _torus(u, v, R=1.0, r=0.4):
+    return np.stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u),
+                     r * np.sin(v)], axis=-1)
+
+
+def _sphere(u, v):
+    return np.stack([np.sin(v) * np.cos(u), np.sin(v) * np.sin(u), np.cos(v)], axis=-1)
+
+
+def _helix(t, windings=8, R=1.0, r=0.4):
+    return _torus(t, windings * t, R, r)
+
+
+def _knot(t, p=2, q=3, R=1.0, r=0.45):
+    return _torus(p * t, q * t, R, r)
+
+
+def _klein4(u, v, R=1.0, r=0.5):
+    # a flat-ish embedding of the Klein bottle in R^4
+    return np.stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u),
+                     r * np.sin(v) * np.cos(u / 2), r * np.sin(v) * np.sin(u / 2)], axis=-1)
+
+
+def _klein3(u, v, a=2.0):
+    # the "figure-8" immersion in R^3, which intersects itself along a circle
+    c, s = np.cos(u / 2), np.sin(u / 2)
+    w = a + c * np.sin(v) - s * np.sin(2 * v)
+    return np.stack([w * np.cos(u), w * np.sin(u), s * np.sin(v) + c * np.sin(2 * v)], axis=-1)
+
+
+TWO_PI = 2 * np.pi
+SHAPES: dict[str, ShapeSpec] = {
+    "sphere": ShapeSpec("sphere", "unit sphere (genus 0)", 2, 3, _sphere,
+                        ((0, TWO_PI), (0, np.pi)), ((2, True),)),
+    "torus": ShapeSpec("torus", "torus R = 1, r = 0.4 (genus 1)", 2, 3, _torus,
+                       ((0, TWO_PI), (0, TWO_PI)), ((0, True),)),
+    "helix": ShapeSpec("helix", "helical curve winding 8 times round a torus ([P09] Fig. 1)",
+                       1, 3, _helix, ((0, TWO_PI),), ((0, True),)),
+    "knot": ShapeSpec("knot", "(2,3) torus knot, the trefoil", 1, 3, _knot,
+                      ((0, TWO_PI),), ((0, True),)),
+    "klein4d": ShapeSpec("klein4d", "Klein bottle embedded in R^4 (non-orientable, χ = 0)",
+                         2, 4, _klein4, ((0, TWO_PI), (0, TWO_PI)), ((0, False),)),
+    "klein3d": ShapeSpec("klein3d", "Klein bottle immersed in R^3: not a manifold there "
+                         "([P09] Fig. 13)", 2, 3, _klein3, ((0, TWO_PI), (0, TWO_PI)),
+                         ((0, False),), manifold=False),
+}
+
+
+class ShapeSource(Source):
+    """A parametric shape sampled afresh at each signal, uniformly by area
+    (or arc length): parameters are drawn uniformly, then kept with
+    probability proportional to the local area element (rejection)."""
+
+    def __init__(self, spec: ShapeSpec):
+        self.spec = spec
+        self.name = spec.name
+        self.ambient_dim = spec.ambient
+        self.dim_hint = spec.dim
+        self.expect_manifold = spec.manifold
+        comps = tuple(Component(0, 0, 0, e, o, True, None if spec.dim == 1 else
+                                ((2 - e) // 2 if o else 2 - e)) for e, o in spec.reference)
+        self.reference = Topology(spec.dim, 0, 0, 0, sum(e for e, _ in spec.reference),
+                                  all(o for _, o in spec.reference), True, comps)
+        g = self._grid(200)
+        P = spec.fn(*g)
+        self._jac_max = 1.05 * self._jacobian(*g).max()
+        self.scale, self.offset = _normaliser(P.min(axis=0), P.max(axis=0))
+
+    def _grid(self, m):
+        rs = self.spec.ranges
+        if self.spec.dim == 1:
+            return (np.linspace(rs[0][0], rs[0][1], m * m),)
+        u, v = np.meshgrid(np.linspace(*rs[0], m), np.linspace(*rs[1], m))
+        return u.ravel(), v.ravel()
+
+    def _jacobian(self, *uv):
+        eps = 1e-5
+        f = self.spec.fn
+        if self.spec.dim == 1:
+            (t,) = uv
+            return np.linalg.norm(f(t + eps) - f(t - eps), axis=-1) / (2 * eps)
+        u, v = uv
+        du = (f(u + eps, v) - f(u - eps, v)) / (2 * eps)
+        dv = (f(u, v + eps) - f(u, v - eps)) / (2 * eps)
+        # area element sqrt(|du|^2 |dv|^2 - (du.dv)^2), valid in any R^d
+        g = (du * du).sum(-1) * (dv * dv).sum(-1) - (du * dv).sum(-1) ** 2
+        return np.sqrt(np.maximum(g, 0))
+
+    def sample(self, n, rng):
+        out = []
+        got = 0
+        rs = self.spec.ranges
+        while got < n:
+            m = int((n - got) * 1.6) + 16
+            uv = tuple(rng.uniform(lo, hi, m) for lo, hi in rs)
+            keep = rng.random(m) * self._jac_max < self._jacobian(*uv)
+            P = self.spec.fn(*(c[keep] for c in uv))
+            out.append(P)
+            got += len(P)
+        X = np.concatenate(out)[:n]
+        return np.ascontiguousarray((X - self.offset) * self.scale), np.full(n, np.inf)
+
+
+def make_shape(name: str) -> ShapeSource:
+    return ShapeSource(SHAPES[name])
