@@ -57,6 +57,8 @@ __all__ = ["add_arguments", "main", "Job", "run_job", "expand_inputs", "parse_se
            "CSV_COLUMNS", "DETERMINISTIC_COLUMNS"]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: Seconds to wait for a Dask scheduler to answer.
+CONNECT_TIMEOUT = 15.0
 
 #: The columns of ``results.csv`` (the swept parameters are inserted after ``params``).
 CSV_COLUMNS = (
@@ -417,7 +419,7 @@ def run_local(jobs: list[Job], *, workers: int, on_result: Callable[[dict], None
 
 def run_dask(jobs: list[Job], address: str, *, on_result: Callable[[dict], None],
              on_tick: Callable[[int], None] | None = None,
-             fn: Callable[[Job], dict] = run_job, connect_timeout: float = 15.0) -> None:
+             fn: Callable[[Job], dict] = run_job, connect_timeout: float | None = None) -> None:
     """Run ``jobs`` on the Dask distributed cluster whose scheduler is at ``address``."""
     try:
         import distributed
@@ -425,7 +427,7 @@ def run_dask(jobs: list[Job], address: str, *, on_result: Callable[[dict], None]
         raise BenchUsageError("--scheduler needs Dask distributed: pip install 'soam[cluster]'"
                               ) from None
     try:
-        client = distributed.Client(address, timeout=f"{connect_timeout}s",
+        client = distributed.Client(address, timeout=f"{connect_timeout or CONNECT_TIMEOUT}s",
                                     set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
         raise BenchUsageError(f"--scheduler {address}: cannot connect to a Dask scheduler "
@@ -445,7 +447,7 @@ def run_dask(jobs: list[Job], address: str, *, on_result: Callable[[dict], None]
         left = len(futures)
         if on_tick is not None:
             on_tick(min(left, threads))
-        for f in distributed.as_completed(list(futures)):
+        for f in distributed.as_completed(list(futures), loop=client.loop):
             job = futures[f]
             if f.status == "finished":
                 try:
