@@ -95,7 +95,15 @@ class Job:
 
     @property
     def params_label(self) -> str:
-        return ", ".join(f"{k}={v}" for k, v in self.overrides) or self.preset
+        return ", ".join(f"{k}={_fmt_value(v)}" for k, v in self.overrides) or self.preset
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
 
 
 def _base_row(job: Job) -> dict:
@@ -147,7 +155,7 @@ def run_job(job: Job) -> dict:
         res = runner.run(src, p, seed=job.seed, max_signals=job.max_signals)
         rep = res.report()
         row.update(
-            status="ok", dim=p.dim, converged=rep["converged"],
+            dim=p.dim, converged=rep["converged"],
             homeomorphic=rep["homeomorphic"], first_convergence=rep["first_convergence"],
             signals=rep["signals"], units=rep["units"], edges=rep["edges"],
             triangles=rep["triangles"], euler=rep["euler"], orientable=rep["orientable"],
@@ -161,6 +169,7 @@ def run_job(job: Job) -> dict:
             path = Path(d) / "network.ply"
             res.save_network(path)
             out["ply"] = path.read_bytes()
+        row["status"] = "ok"
     except (InputError, ParameterError) as e:
         row["reason"] = str(e)
     except MemoryError:
@@ -619,8 +628,8 @@ class Outputs:
                 write_units_chart(self.runs / f"{stem}.png", result["history"], title=title,
                                   first_convergence=row["first_convergence"])
                 row["chart"] = f"runs/{stem}.png"
-            except (OSError, ExportError) as e:
-                row["reason"] = f"could not write the job's files: {e}"
+            except Exception as e:  # a full disk or a plotting bug must not stop the bench
+                row["reason"] = f"could not write the job's files: {type(e).__name__}: {e}"
         self.rows[job.index] = row
         self.write(final=False)
         return row
@@ -701,7 +710,7 @@ def summary_markdown(rows: list[dict], psets: list[tuple], meta: dict, *, wall: 
         sub = [r for r in rows if r.get("pset", 0) == k]
         if len(psets) > 1:
             L += [f"## Parameter set p{k + 1}: "
-                  f"{', '.join(f'{a} = {b}' for a, b in ps) or 'preset'}", ""]
+                  f"{', '.join(f'{a} = {_fmt_value(b)}' for a, b in ps) or 'preset'}", ""]
         L += _input_table(sub)
         L.append("")
     # overall
@@ -712,7 +721,8 @@ def summary_markdown(rows: list[dict], psets: list[tuple], meta: dict, *, wall: 
         h = sum(1 for r in with_ref if r["homeomorphic"])
         conv = sum(1 for r in sub if r["converged"])
         failed = sum(1 for r in sub if r["status"] == "failed")
-        pre = (f"p{k + 1} ({', '.join(f'{a} = {b}' for a, b in ps)}): " if len(psets) > 1
+        pre = (f"p{k + 1} ({', '.join(f'{a} = {_fmt_value(b)}' for a, b in ps)}): "
+               if len(psets) > 1
                else "")
         rate = f"{100 * h / len(with_ref):.1f} %" if with_ref else "n/a"
         line = (f"- {pre}**homeomorphic in {h} of {len(with_ref)} runs ({rate})**; "
@@ -765,6 +775,8 @@ def _input_table(rows: list[dict]) -> list[str]:
         hs = [r for r in done if r["status"] != "ok" or r["homeomorphic"] is not None]
         h = f"{sum(1 for r in hs if r['homeomorphic'])}/{len(hs)}" if hs else "n/a"
         extra = []
+        if any(r.get("expect_manifold") is False for r in g):
+            extra.append("not a manifold in its space: not expected to converge")
         nfail = len(done) - len(ok)
         if nfail:
             extra.append(f"{nfail} failed")

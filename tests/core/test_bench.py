@@ -249,3 +249,33 @@ def test_dask_unreachable_scheduler_is_a_usage_error(tmp_path, capsys, monkeypat
     rc = _bench(["torus", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path)])
     assert rc == 2
     assert "scheduler" in capsys.readouterr().err
+
+
+class _Terminal:
+    def __init__(self, tty: bool):
+        self.text, self._tty = "", tty
+
+    def isatty(self):
+        return self._tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.parametrize("tty", [True, False])
+def test_progress_shows_done_running_failed(tty):
+    jobs = bench.make_jobs(["torus"], [0, 1], [()], preset_name="default", max_signals=10)
+    term = _Terminal(tty)
+    p = bench.Progress(2, term)
+    p.tick(2)
+    p.job_done(bench.failed_result(jobs[0], "boom")["row"])
+    p.tick(1)
+    p.close()
+    assert "boom" in term.text and "1 failed" in term.text
+    if tty:
+        assert "\r" in term.text and "2 running" in term.text and "1/2 done" in term.text
+    else:
+        assert "\r" not in term.text and "[1/2]" in term.text
