@@ -33,9 +33,9 @@ import csv
 import io
 import itertools
 import json
-import math
 import os
 import re
+import shlex
 import statistics
 import sys
 import tempfile
@@ -870,13 +870,13 @@ def main(args: argparse.Namespace) -> int:
                 else f"{workers} local worker process{'es' if workers != 1 else ''}")
     from . import __version__
 
-    meta = {"soam_version": __version__, "command": "soam bench " + " ".join(
-                map(str, getattr(args, "argv", None) or [])),
+    argv = getattr(args, "argv", None)
+    command = (shlex.join(["soam", "bench", *map(str, argv)]) if argv is not None
+               else shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]]))
+    meta = {"soam_version": __version__, "command": command,
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "preset": args.preset,
             "max_signals": args.max_signals, "sampling": args.sampling, "seeds": seeds,
             "n_inputs": len(inputs), "n_jobs": len(jobs), "executor": executor}
-    if not getattr(args, "argv", None):
-        meta.pop("command")
     outputs = Outputs(out, jobs, psets, meta)
     by_index = {j.index: j for j in jobs}
     progress = Progress(len(jobs), quiet=getattr(args, "quiet", False))
