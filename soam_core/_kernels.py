@@ -51,7 +51,8 @@ F_ETA_STABLE = 10
 F_ALPHA_R = 11
 F_CELL = 12
 F_LFS = 13
-N_FP = 14
+F_LOCAL = 14  # factor of the local sample spacing that bounds r from below
+N_FP = 15
 
 # --- integer parameter layout --------------------------------------------------
 I_DIM = 0
@@ -65,7 +66,9 @@ I_MAXUNITS = 7
 I_HOLD = 8
 I_BRUTE = 9
 I_STOP = 10  # stop the batch when converged (and held)
-N_IP = 11
+I_ADAPT_CONN = 11  # CONNECTED winners habituate r too ([JS] ADAPT_CONNECTED)
+I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_DISK)
+N_IP = 13
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -490,7 +493,7 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
 
 # =============================================================================== step
 @njit(cache=True, nogil=True)
-def run_signals(X, L, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
+def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
                 nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt):
     """Feed signals ``X[start:stop]`` to the network, one SOAM iteration each.
 
@@ -500,6 +503,8 @@ def run_signals(X, L, start, stop, fp, ip, pos, firing, thr, state, last_win, al
         Signals, already rescaled to the 256 box.
     L : (B,) float64
         Local feature size at each signal (used when ``fp[F_LFS] > 0``).
+    S : (B,) float64
+        Local sample spacing at each signal (used when ``fp[F_LOCAL] > 0``).
 
     Returns
     -------
@@ -523,6 +528,7 @@ def run_signals(X, L, start, stop, fp, ip, pos, firing, thr, state, last_win, al
     alpha_r = fp[F_ALPHA_R]
     h = fp[F_CELL]
     lfs_f = fp[F_LFS]
+    local_f = fp[F_LOCAL]
     dim = ip[I_DIM]
     T_age = ip[I_TAGE]
     exempt = ip[I_EXEMPT]
@@ -534,6 +540,8 @@ def run_signals(X, L, start, stop, fp, ip, pos, firing, thr, state, last_win, al
     hold = ip[I_HOLD]
     brute = ip[I_BRUTE]
     stop_conv = ip[I_STOP]
+    adapt_conn = ip[I_ADAPT_CONN]
+    adapt_half = ip[I_ADAPT_HALF]
 
     kq = 3 if (face != 0 and dim == 2) else 2
     best_i = np.full(3, -1, dtype=np.int64)
@@ -635,7 +643,8 @@ def run_signals(X, L, start, stop, fp, ip, pos, firing, thr, state, last_win, al
             state[b] = ns
 
         # 8. insertion threshold
-        if ns == SINGULAR:
+        if (ns == SINGULAR or (adapt_conn != 0 and ns == CONNECTED)
+                or (adapt_half != 0 and (ns == HALF_DISK or ns == BOUNDARY))):
             thr[b] += (alpha_r * (R - thr[b]) - 1.0) / tau_hab
         elif (recovery == 0 and _is_regular(ns)) or (ns == DISK or ns == PATCH):
             thr[b] += alpha_r * (R - thr[b]) / tau_dis
@@ -645,6 +654,12 @@ def run_signals(X, L, start, stop, fp, ip, pos, firing, thr, state, last_win, al
                 cap = rmin
             if thr[b] > cap:
                 thr[b] = cap
+        if local_f > 0.0:
+            lo = local_f * S[k]
+            if lo > 0.5 * R:
+                lo = 0.5 * R
+            if thr[b] < lo:
+                thr[b] = lo
 
         # 9. landmarks
         if _is_stable(ns, bstable):

@@ -114,11 +114,17 @@ class SOAM:
                 break
         return self
 
-    def partial_fit(self, X, y=None, *, lfs=None, stop_on_convergence: bool = False) -> "SOAM":
-        """Feed the signals ``X`` ((n, d) float) in order, one iteration each."""
+    def partial_fit(self, X, y=None, *, lfs=None, spacing=None,
+                    stop_on_convergence: bool = False) -> "SOAM":
+        """Feed the signals ``X`` ((n, d) float) in order, one iteration each.
+
+        ``lfs`` and ``spacing`` ((n,) float, working units) give the local
+        feature size and the local sample spacing at each signal, when known.
+        """
         first = not hasattr(self, "_st")
         X = self._check_X(X, first=first)
-        self._feed(self._to_working(X), lfs, stop_on_convergence=stop_on_convergence)
+        self._feed(self._to_working(X), lfs, stop_on_convergence=stop_on_convergence,
+                   S=spacing)
         return self
 
     def reset(self) -> "SOAM":
@@ -256,6 +262,7 @@ class SOAM:
         fp[K.F_ALPHA_R] = 1.0 / (p.R - self.r_min_)
         fp[K.F_CELL] = self._cell
         fp[K.F_LFS] = p.lfs_factor
+        fp[K.F_LOCAL] = p.r_min_local
         ip = np.zeros(K.N_IP, dtype=np.int64)
         ip[K.I_DIM] = p.dim
         ip[K.I_TAGE] = p.T_age
@@ -267,6 +274,8 @@ class SOAM:
         ip[K.I_MAXUNITS] = p.max_units
         ip[K.I_HOLD] = p.convergence_hold
         ip[K.I_BRUTE] = int(self.brute_force)
+        ip[K.I_ADAPT_CONN] = int(p.adapt_connected)
+        ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
         return fp, ip
 
     @property
@@ -276,7 +285,7 @@ class SOAM:
         derived = getattr(self, "r_min_override", None)
         return float(max(p.r_min, derived)) if derived else p.r_min
 
-    def _feed(self, X: np.ndarray, L, stop_on_convergence: bool) -> int:
+    def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None) -> int:
         if not hasattr(self, "_st"):
             self._p = self.params or SOAMParams()
             if self.r_min_ >= self._p.R:
@@ -292,11 +301,12 @@ class SOAM:
             X = X[2:]
             if L is not None:
                 L = np.asarray(L)[2:]
-        if L is None:
-            L = np.full(len(X), np.inf)
-        L = np.ascontiguousarray(L, dtype=np.float64)
-        if len(L) != len(X):
-            raise ValueError("lfs must have one value per signal")
+            if S is not None:
+                S = np.asarray(S)[2:]
+        L = np.full(len(X), np.inf) if L is None else np.ascontiguousarray(L, dtype=np.float64)
+        S = np.zeros(len(X)) if S is None else np.ascontiguousarray(S, dtype=np.float64)
+        if len(L) != len(X) or len(S) != len(X):
+            raise ValueError("lfs and spacing must have one value per signal")
         st = self._st
         k, n = 0, len(X)
         while k < n:
@@ -304,7 +314,7 @@ class SOAM:
             ip[K.I_STOP] = int(stop_on_convergence)
             # bounded chunks so the grid follows the network's density
             stop = min(n, k + 20000)
-            k, status = K.run_signals(X, L, k, stop, fp, ip, st["pos"], st["firing"], st["thr"],
+            k, status = K.run_signals(X, L, S, k, stop, fp, ip, st["pos"], st["firing"], st["thr"],
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],

@@ -62,6 +62,10 @@ class SOAMParams:
     r_min_spacing: float = _num(0.0, 0.0, 100.0, "c_s",
                                 "If > 0 and the input is a finite sample, r_min is raised to "
                                 "c_s times the median nearest-sample distance (0 = off).")
+    r_min_local: float = _num(0.0, 0.0, 100.0, "c_loc",
+                              "If > 0 and the input is a finite sample, a winner's threshold "
+                              "never drops below c_loc times the local sample spacing at the "
+                              "signal (radius of its 6 nearest samples) (0 = off).")
     lfs_factor: float = _num(0.0, 0.0, 100.0, "c_lfs",
                              "If > 0, a unit's insertion threshold is capped by c_lfs times the "
                              "local feature size at the signal (0 = off, one global R).")
@@ -91,6 +95,12 @@ class SOAMParams:
     threshold_recovery: str = _choice("regular", THRESHOLD_RECOVERY,
                                       "Which winners dishabituate r towards R: all regular "
                                       "states [P09], or only disk/patch [JS].")
+    adapt_connected: bool = _choice(False, (False, True),
+                                    "CONNECTED winners habituate their insertion threshold "
+                                    "too, like singular ones (lab code option): holes refine.")
+    adapt_half_disk: bool = _choice(False, (False, True),
+                                    "HALF_DISK and BOUNDARY winners habituate their insertion "
+                                    "threshold (lab code option; for closed surfaces only).")
     face_completion: bool = _choice(False, (False, True),
                                     "Close a triangle whose third edge is missing when a "
                                     "signal witnesses it (lab code option).")

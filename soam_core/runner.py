@@ -205,8 +205,8 @@ def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
     done = 0
     while done < max_signals:
         n = min(batch, max_signals - done)
-        X, L = source.sample(n, rng)
-        m.partial_fit(X, lfs=L, stop_on_convergence=True)
+        X, L, S = source.sample_spacing(n, rng)
+        m.partial_fit(X, lfs=L, spacing=S, stop_on_convergence=True)
         done = m.n_signals_
         history.append((done, m.counts_))
         if progress is not None:

@@ -67,6 +67,12 @@ class Source:
         size at each ((n,) float, ``inf`` where unknown)."""
         raise NotImplementedError
 
+    def sample_spacing(self, n: int, rng: np.random.Generator):
+        """Signals, local feature size, and local sample spacing (0 where the
+        source draws fresh points, which bounds nothing)."""
+        X, L = self.sample(n, rng)
+        return X, L, np.zeros(n)
+
     def display_points(self, max_points: int = 20000, seed: int = 0) -> np.ndarray:
         """Up to ``max_points`` input points (working coordinates), for drawing."""
         X, _ = self.sample(max_points, np.random.default_rng(seed))
@@ -109,11 +115,21 @@ class PointSetSource(Source):
         self.n_points = len(P)
         self.spacing = median_spacing(self.points)
         self.lfs = None if lfs is None else np.asarray(lfs, dtype=np.float64) * self.scale
+        k = min(7, self.n_points)
+        d, _ = cKDTree(self.points).query(self.points, k=k, workers=-1)
+        #: per point: radius of the ball holding its 6 nearest other samples
+        self.local_spacing = np.ascontiguousarray(d[:, k - 1])
 
     def sample(self, n, rng):
         idx = rng.integers(0, self.n_points, size=n)
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         return self.points[idx], L
+
+    def sample_spacing(self, n, rng):
+        """Like :meth:`sample`, plus the local sample spacing at each signal."""
+        idx = rng.integers(0, self.n_points, size=n)
+        L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
+        return self.points[idx], L, self.local_spacing[idx]
 
     def display_points(self, max_points=20000, seed=0):
         if self.n_points <= max_points:
@@ -141,6 +157,12 @@ class MeshSource(PointSetSource):
                 0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1) - (a * b).sum(1) ** 2))
             self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
+
+    def sample_spacing(self, n, rng):
+        if self.sampling != "surface":
+            return super().sample_spacing(n, rng)
+        X, L = self.sample(n, rng)
+        return X, L, np.zeros(n)
 
     def sample(self, n, rng):
         if self.sampling != "surface":
