@@ -1,0 +1,539 @@
+"""Running the core off the GUI thread.
+
+:class:`RunWorker` is a ``QThread`` that owns one network and drives
+:func:`soam_core.stream.run_stream` in bounded batches.  It never touches a
+widget or VTK: it publishes immutable :class:`Frame` objects into a one-slot
+mailbox ("latest only") and the GUI pulls the newest one on its own timer, so
+a slow renderer never builds a backlog.  Commands (play, pause, step, new
+parameters, quit) are plain flags under a condition variable; they return at
+once and take effect at the next batch.
+
+:class:`RunController` is the GUI-side owner: it loads inputs (in a loader
+thread, since meshes may take seconds to prepare), starts a fresh worker on
+reset, and forwards the worker's signals.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from qtpy import QtCore
+
+import soam_core as sc
+from soam_core.runner import RunResult, finish, make_model
+from soam_core.snapshot import Snapshot
+from soam_core.stream import run_stream
+from soam_core.topology import Topology, analyse
+
+__all__ = ["Frame", "RunWorker", "RunController", "MAX_SPEED", "SPEEDS"]
+
+#: "speed" value meaning: run flat out, show the newest snapshot ~30 times a second.
+MAX_SPEED = 0
+#: Speeds offered in the UI (signals per frame; MAX_SPEED = as fast as possible).
+SPEEDS = (100, 200, 500, 1000, 2000, 5000, 10000, MAX_SPEED)
+#: Batch used when running flat out (one partial_fit call; ~10-20 ms of kernel time).
+FLAT_OUT_BATCH = 2000
+#: After convergence, a resumed run is stopped again after this many signals if the
+#: network stays converged (e.g. Play pressed with nothing changed).
+RESUME_GRACE = 50_000
+
+
+@dataclass(frozen=True)
+class Frame:
+    """What the GUI draws: a snapshot and what the worker knows about it."""
+
+    snapshot: Snapshot
+    run_id: int
+    serial: int
+    signals_per_s: float
+    topology: Topology | None = None
+    link_types: np.ndarray | None = None
+    result: RunResult | None = None
+    emitted_at: float = field(default_factory=time.perf_counter)
+
+
+def _fitted(model) -> bool:
+    try:
+        model.n_signals_
+    except sc.NotFittedError:
+        return False
+    return True
+
+
+class RunWorker(QtCore.QThread):
+    """One network, run in this thread.  Create a new worker to reset."""
+
+    #: the run ended (converged or budget spent): RunResult
+    run_finished = QtCore.Signal(object)
+    #: an exception stopped the run: (message, traceback text)
+    failed = QtCore.Signal(str, str)
+    #: play/pause state changed: bool playing
+    playing_changed = QtCore.Signal(bool)
+
+    def __init__(self, source: sc.Source, params: sc.SOAMParams, *, seed: int = 0,
+                 speed: int = 500, budget: int | None = None, run_id: int = 0,
+                 frame_rate: float = 30.0, topology_overhead: float = 0.05, parent=None):
+        super().__init__(parent)
+        self.source = source
+        self.seed = int(seed)
+        self.run_id = run_id
+        self._params = params
+        self._cv = threading.Condition()
+        self._playing = False
+        self._steps = 0
+        self._quit = False
+        self._pending: sc.SOAMParams | None = None
+        self._speed = int(speed)
+        self._budget = budget
+        self._frame_period = 1.0 / frame_rate
+        self._topo_overhead = topology_overhead
+        self._want_details = False
+        # mailbox
+        self._lock = threading.Lock()
+        self._latest: Frame | None = None
+        self._samples: list[tuple[int, np.ndarray]] = []
+        self._serial = 0
+        self.result: RunResult | None = None
+        self.error: str | None = None
+        self.signals_fed = 0  # for benchmarks: read without the lock (int is atomic)
+
+    # ------------------------------------------------------------ commands (any thread)
+    def play(self) -> None:
+        with self._cv:
+            if not self._playing:
+                self._playing = True
+                self._cv.notify_all()
+        self.playing_changed.emit(True)
+
+    def pause(self) -> None:
+        with self._cv:
+            self._playing = False
+            self._want_details = True
+            self._cv.notify_all()
+        self.playing_changed.emit(False)
+
+    @property
+    def playing(self) -> bool:
+        return self._playing
+
+    def step(self, n: int = 1) -> None:
+        with self._cv:
+            self._steps += n
+            self._cv.notify_all()
+
+    def set_params(self, params: sc.SOAMParams) -> None:
+        with self._cv:
+            self._pending = params
+            self._cv.notify_all()
+
+    def set_speed(self, speed: int) -> None:
+        with self._cv:
+            self._speed = int(speed)
+            self._cv.notify_all()
+
+    def set_budget(self, budget: int | None) -> None:
+        with self._cv:
+            self._budget = budget or None
+            self._cv.notify_all()
+
+    def request_details(self) -> None:
+        """Ask for a frame with topology and link types (e.g. for the inspector)."""
+        with self._cv:
+            self._want_details = True
+            self._cv.notify_all()
+
+    def stop(self, timeout_ms: int = 10000) -> bool:
+        """Ask the thread to end after the current batch and wait for it."""
+        with self._cv:
+            self._quit = True
+            self._playing = False
+            self._cv.notify_all()
+        return self.wait(timeout_ms)
+
+    # ------------------------------------------------------------ mailbox (GUI thread)
+    def take_latest(self) -> Frame | None:
+        with self._lock:
+            return self._latest
+
+    def drain_samples(self) -> list[tuple[int, np.ndarray]]:
+        with self._lock:
+            s, self._samples = self._samples, []
+        return s
+
+    def _publish(self, frame: Frame, sample: bool = True) -> None:
+        with self._lock:
+            self._latest = frame
+            if sample:
+                self._samples.append((frame.snapshot.signals, frame.snapshot.counts))
+
+    # ------------------------------------------------------------ thread body
+    def run(self) -> None:  # noqa: C901 - one loop, commented
+        try:
+            self._run()
+        except Exception as e:  # never let an exception escape a QThread
+            self.error = f"{type(e).__name__}: {e}"
+            with self._cv:
+                self._playing = False
+            self.failed.emit(self.error, traceback.format_exc())
+            self.playing_changed.emit(False)
+
+    def _details(self, snap: Snapshot, model) -> tuple[Topology, np.ndarray]:
+        topo = analyse(snap.n_units, snap.edges, snap.triangles, snap.params.dim)
+        lt = model.link_types_()
+        if len(lt) != snap.n_units:  # the model moved on (cannot happen between batches)
+            lt = None
+        return topo, lt
+
+    def _run(self) -> None:
+        model = make_model(self.source, self._params, seed=self.seed)
+        rng = np.random.default_rng(self.seed)  # one signal sequence across streams
+        history: list = []
+        gen = None                    # the current run_stream generator
+        gen_key = None                # the settings it was made with
+        gen_started = False           # suspended at a yield (so send() may be used)
+        send_params = None            # parameters to hand to the stream
+        t_run = 0.0                   # seconds spent playing/stepping
+        rate_window: deque = deque()  # (time, signals) for signals/s
+        next_topo = 0.0
+        done = False                  # finished (converged or budget); Play resumes
+        resume_from = None            # signals at which a post-convergence resume began
+        last_frame_t = 0.0
+        while True:
+            with self._cv:
+                while not (self._quit or self._playing or self._steps or self._pending
+                           or self._want_details):
+                    self._cv.wait()
+                if self._quit:
+                    break
+                params, self._pending = self._pending, None
+                stepping = not self._playing and self._steps > 0
+                if stepping:
+                    self._steps -= 1
+                running = self._playing or stepping
+                details = self._want_details
+                self._want_details = False
+                speed, budget = self._speed, self._budget
+            if params is not None:
+                if params.dim != self._params.dim:
+                    raise ValueError("dim cannot change on a running network; reset it")
+                self._params = params
+                send_params = params
+            if send_params is not None and not (gen is not None and gen_started):
+                model.set_params(params=send_params)  # no stream suspended: apply directly
+                send_params = None
+            if not running:
+                rate_window.clear()
+                if details and _fitted(model):
+                    snap = model.snapshot()
+                    topo, lt = self._details(snap, model)
+                    self._serial += 1
+                    self._publish(Frame(snap, self.run_id, self._serial, 0.0, topo, lt,
+                                        self.result), sample=False)
+                continue
+            if done:
+                # resumed after the end: run on without stopping until the network changes
+                done = False
+                resume_from = model.n_signals_
+                self.result = None
+            flat_out = speed == MAX_SPEED and not stepping
+            batch = FLAT_OUT_BATCH if speed == MAX_SPEED else speed
+            stop_conv = resume_from is None
+            key = (batch, flat_out, budget, stop_conv)
+            if gen is None or key != gen_key:
+                if gen is not None:
+                    gen.close()
+                if send_params is not None:
+                    model.set_params(params=send_params)
+                    send_params = None
+                gen = run_stream(model, self.source, seed=rng, batch=batch,
+                                 min_interval_s=(1 / 30 if flat_out else 0.0),
+                                 max_signals=budget, stop_on_convergence=stop_conv)
+                gen_key, gen_started = key, False
+            t0 = time.perf_counter()
+            try:
+                if send_params is not None:
+                    snap = gen.send(send_params)  # applied before the next batch
+                    send_params = None
+                else:
+                    snap = next(gen)
+            except StopIteration:
+                gen = None
+                continue
+            gen_started = True
+            now = time.perf_counter()
+            t_run += now - t0
+            self.signals_fed = snap.signals
+            rate_window.append((now, snap.signals))  # wall clock while playing
+            while len(rate_window) > 2 and rate_window[0][0] < now - 1.0:
+                rate_window.popleft()
+            (ta, sa), (tb, sb) = rate_window[0], rate_window[-1]
+            rate = (sb - sa) / (tb - ta) if tb > ta else 0.0
+            history.append((snap.signals, snap.counts))
+            finished = False
+            if resume_from is not None:
+                if not snap.converged:
+                    resume_from = None  # it changed: from now on, stop at convergence
+                elif snap.signals - resume_from >= RESUME_GRACE:
+                    finished = True  # nothing changed: it is still converged
+            if stop_conv and snap.converged:
+                finished = True
+            if budget is not None and snap.signals >= budget:
+                finished = True
+            topo = lt = None
+            result = None
+            if finished:
+                result = finish(model, self.source, self._params, seed=self.seed,
+                                seconds=t_run, history=history)
+                topo, lt = result.topology, result.link_types
+                self.result = result
+                done = True
+                resume_from = None
+                gen.close()
+                gen = None
+                with self._cv:
+                    self._playing = False
+                    self._steps = 0
+            elif details or stepping or now >= next_topo:
+                c0 = time.perf_counter()
+                topo, lt = self._details(snap, model)
+                cost = time.perf_counter() - c0
+                # topology about once a second, and at most topology_overhead of the time
+                next_topo = time.perf_counter() + max(1.0, cost / self._topo_overhead)
+            self._serial += 1
+            self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result))
+            if finished:
+                self.playing_changed.emit(False)
+                self.run_finished.emit(result)
+                continue
+            if not flat_out and not stepping:
+                # paced: one batch of `speed` signals per frame
+                wait = self._frame_period - (time.perf_counter() - last_frame_t)
+                if wait > 0:
+                    with self._cv:
+                        self._cv.wait_for(lambda: self._quit or not self._playing
+                                          or self._pending is not None, timeout=wait)
+                last_frame_t = time.perf_counter()
+        if gen is not None:
+            gen.close()
+
+
+class _Loader(QtCore.QThread):
+    """Load an input off the GUI thread (meshes need their LFS computed)."""
+
+    loaded = QtCore.Signal(object, object)  # (Source, request)
+    failed = QtCore.Signal(str, object)      # (message, request)
+
+    def __init__(self, request: dict, parent=None):
+        super().__init__(parent)
+        self.request = request
+
+    def run(self) -> None:
+        r = self.request
+        try:
+            src = sc.load_input(r["spec"], sampling=r.get("sampling", "vertices"),
+                                dim=r.get("dim"))
+        except sc.InputError as e:
+            self.failed.emit(str(e), r)
+        except Exception as e:  # anything else a reader may raise
+            self.failed.emit(f"{r['spec']}: cannot load ({type(e).__name__}: {e})", r)
+        else:
+            self.loaded.emit(src, r)
+
+
+class RunController(QtCore.QObject):
+    """GUI-side owner of the input, the parameters and the current worker."""
+
+    #: an input was loaded: Source
+    source_loaded = QtCore.Signal(object)
+    #: loading failed: message
+    load_failed = QtCore.Signal(str)
+    #: a new network (run) started: run_id
+    run_started = QtCore.Signal(int)
+    run_finished = QtCore.Signal(object)
+    run_failed = QtCore.Signal(str, str)
+    playing_changed = QtCore.Signal(bool)
+    loading_changed = QtCore.Signal(bool)
+
+    def __init__(self, params: sc.SOAMParams | None = None, parent=None):
+        super().__init__(parent)
+        self.params = params or sc.preset("default")
+        self.source: sc.Source | None = None
+        self.spec: str | None = None
+        self.sampling = "vertices"
+        self.seed = 0
+        self.speed = 500
+        self.budget: int | None = 3_000_000
+        self.worker: RunWorker | None = None
+        self._run_id = 0
+        self._loader: _Loader | None = None
+        self._old_loaders: list = []
+        self._autoplay = False
+
+    # ------------------------------------------------------------ inputs
+    @property
+    def loading(self) -> bool:
+        return self._loader is not None
+
+    def load(self, spec: str, *, dim: int | None = None, sampling: str | None = None,
+             autoplay: bool = True) -> None:
+        """Load ``spec`` (file or shape name) in the background; on success reset and
+        (if ``autoplay``) play.  The current run keeps going until then."""
+        req = {"spec": str(spec), "dim": dim, "sampling": sampling or self.sampling,
+               "autoplay": autoplay}
+        if self._loader is not None:  # a newer request supersedes: forget the older
+            self._loader.loaded.disconnect()
+            self._loader.failed.disconnect()
+            self._old_loaders.append(self._loader)
+        ld = _Loader(req)
+        ld.loaded.connect(self._on_loader_loaded)
+        ld.failed.connect(self._on_loader_failed)
+        self._loader = ld
+        self.loading_changed.emit(True)
+        ld.start()
+
+    def wait_loaded(self, timeout_ms: int = 30000) -> None:
+        if self._loader is not None:
+            self._loader.wait(timeout_ms)
+
+    def _finish_loader(self):
+        ld, self._loader = self._loader, None
+        if ld is not None:
+            ld.wait()
+            ld.deleteLater()
+        keep = []
+        for x in self._old_loaders:
+            if x.isFinished():
+                x.deleteLater()
+            else:
+                keep.append(x)
+        self._old_loaders = keep
+        self.loading_changed.emit(False)
+
+    def _on_loader_loaded(self, src, req) -> None:
+        self._finish_loader()
+        self.set_source(src, spec=req["spec"], sampling=req["sampling"], dim=req["dim"],
+                        autoplay=req["autoplay"])
+
+    def _on_loader_failed(self, msg, req) -> None:
+        self._finish_loader()
+        self.load_failed.emit(msg)
+
+    def set_source(self, src: sc.Source, *, spec: str | None = None, sampling="vertices",
+                   dim: int | None = None, autoplay: bool = False) -> None:
+        self.source = src
+        self.spec = spec or src.name
+        self.sampling = sampling
+        d = dim or src.dim_hint
+        if d >= src.ambient_dim:
+            d = 1
+        if d != self.params.dim:
+            self.params = self.params.replace(dim=d)
+        self.source_loaded.emit(src)
+        self.reset(autoplay=autoplay)
+
+    # ------------------------------------------------------------ runs
+    def reset(self, *, autoplay: bool | None = None) -> None:
+        """A new network on the same input (same seed, current parameters)."""
+        was_playing = self.worker.playing if self.worker else False
+        self._stop_worker()
+        if self.source is None:
+            return
+        self._run_id += 1
+        w = RunWorker(self.source, self.params, seed=self.seed, speed=self.speed,
+                      budget=self.budget, run_id=self._run_id)
+        w.run_finished.connect(self.run_finished)
+        w.failed.connect(self.run_failed)
+        w.playing_changed.connect(self.playing_changed)
+        self.worker = w
+        w.start()
+        self.run_started.emit(self._run_id)
+        if autoplay if autoplay is not None else was_playing:
+            w.play()
+        else:
+            self.playing_changed.emit(False)
+
+    def _stop_worker(self) -> None:
+        w, self.worker = self.worker, None
+        if w is not None:
+            for sig in (w.run_finished, w.failed, w.playing_changed):
+                try:
+                    sig.disconnect()
+                except TypeError:
+                    pass
+            w.stop()
+            w.deleteLater()
+
+    def shutdown(self) -> None:
+        """Stop everything (before the render window is closed)."""
+        if self._loader is not None:
+            self._loader.wait()
+            self._loader = None
+        for ld in self._old_loaders:
+            ld.wait()
+        self._old_loaders = []
+        self._stop_worker()
+
+    def play(self) -> None:
+        if self.worker is not None:
+            self.worker.play()
+
+    def pause(self) -> None:
+        if self.worker is not None:
+            self.worker.pause()
+
+    def toggle(self) -> None:
+        if self.worker is not None:
+            (self.worker.pause if self.worker.playing else self.worker.play)()
+
+    @property
+    def playing(self) -> bool:
+        return bool(self.worker and self.worker.playing)
+
+    def step(self) -> None:
+        if self.worker is not None:
+            if self.worker.playing:
+                self.worker.pause()
+            self.worker.step()
+
+    def set_params(self, params: sc.SOAMParams) -> None:
+        """New parameters: applied at the next batch, or by a reset if dim changed."""
+        old = self.params
+        self.params = params
+        if self.worker is None:
+            return
+        if params.dim != old.dim:
+            self.reset()
+        else:
+            self.worker.set_params(params)
+
+    def set_seed(self, seed: int) -> None:
+        self.seed = int(seed)
+
+    def set_speed(self, speed: int) -> None:
+        self.speed = int(speed)
+        if self.worker is not None:
+            self.worker.set_speed(speed)
+
+    def set_budget(self, budget: int | None) -> None:
+        self.budget = budget or None
+        if self.worker is not None:
+            self.worker.set_budget(self.budget)
+
+    def request_details(self) -> None:
+        if self.worker is not None:
+            self.worker.request_details()
+
+    def take_latest(self) -> Frame | None:
+        return self.worker.take_latest() if self.worker is not None else None
+
+    def drain_samples(self):
+        return self.worker.drain_samples() if self.worker is not None else []
+
+    @property
+    def result(self) -> RunResult | None:
+        return self.worker.result if self.worker is not None else None

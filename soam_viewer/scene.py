@@ -1,0 +1,351 @@
+"""The 3D view: one ``QtInteractor`` whose meshes are updated in place.
+
+Only the GUI thread calls into this module.  Each frame swaps the points,
+cells and state scalars of persistent PolyData objects and renders once;
+actors are created once per input.  Unit colours are categorical (fixed
+lookup table over the 8 states), so the colour of a state never shifts as
+states appear and disappear.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+from pyvistaqt import QtInteractor
+from qtpy import QtCore, QtWidgets
+from vtkmodules.vtkRenderingCore import vtkMapper, vtkPointPicker
+
+from soam_core import UnitState
+
+from . import _polydata as P
+from .style import (BACKGROUND, BACKGROUND_TOP, EDGE_COLOUR, FACE_COLOUR, HIGHLIGHT_COLOUR,
+                    INPUT_COLOUR, STATE_LABELS, ViewSettings, state_colours_float,
+                    state_colours_hex)
+
+__all__ = ["SceneView"]
+
+# lines and points drawn over coincident faces
+vtkMapper.SetResolveCoincidentTopologyToPolygonOffset()
+
+
+class _Interactor(QtInteractor):
+    """QtInteractor whose drag-and-drop loads the file as the SOAM's input
+    (pyvista's own drop handler would add it as a raw extra mesh)."""
+
+    file_dropped = QtCore.Signal(str)
+
+    def dragEnterEvent(self, event):  # noqa: N802
+        if any(u.isLocalFile() for u in event.mimeData().urls()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event):  # noqa: N802
+        for u in event.mimeData().urls():
+            if u.isLocalFile():
+                self.file_dropped.emit(u.toLocalFile())
+                event.acceptProposedAction()
+                return
+
+
+class SceneView(QtWidgets.QWidget):
+    """Owns the render widget; ``show_frame(frame)`` draws the newest snapshot."""
+
+    #: a unit was clicked: its index in the drawn snapshot (-1: nothing)
+    unit_picked = QtCore.Signal(int)
+    file_dropped = QtCore.Signal(str)
+    #: emitted after each drawn frame: (serial, seconds the draw took)
+    frame_drawn = QtCore.Signal(int, float)
+
+    def __init__(self, settings: ViewSettings | None = None, parent=None):
+        super().__init__(parent)
+        self.settings = settings or ViewSettings()
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        self.plotter = _Interactor(self, auto_update=False,
+                                   multi_samples=self.settings.multi_samples)
+        self.plotter.setAcceptDrops(True)
+        self.plotter.file_dropped.connect(self.file_dropped)
+        lay.addWidget(self.plotter)
+        self.plotter.theme.allow_empty_mesh = True
+        self.plotter.set_background(BACKGROUND, top=BACKGROUND_TOP)
+        self.recorder = None  # export.MovieRecorder while recording
+        self.projection: P.Projection | None = None
+        self.source = None
+        self.frame = None  # the drawn Frame
+        self.frames_drawn = 0
+        self.selected: int = -1
+        self._selected_pos: np.ndarray | None = None
+        self._meshes: dict[str, pv.PolyData] = {}
+        self._actors: dict[str, object] = {}
+        self._legend = None
+        self._press_pos = None
+        self._picker = vtkPointPicker()
+        self._picker.SetTolerance(0.01)
+        self._picker.PickFromListOn()
+        self.plotter.installEventFilter(self)
+        self._closed = False
+        self._build_actors()
+        self.set_legend_visible(self.settings.show_legend)
+
+    # ------------------------------------------------------------------ actors
+    def _build_actors(self) -> None:
+        s = self.settings
+        pl = self.plotter
+        empty = np.zeros((0, 3), dtype=np.float32)
+        m = P.points_polydata(empty)
+        self._meshes["input"] = m
+        self._actors["input"] = pl.add_mesh(m, color=INPUT_COLOUR, point_size=s.input_point_size,
+                                            render_points_as_spheres=False, name="input",
+                                            pickable=False, lighting=False, opacity=0.6)
+        m = P.faces_polydata(empty, np.zeros((0, 3), int))
+        self._meshes["faces"] = m
+        self._actors["faces"] = pl.add_mesh(m, color=FACE_COLOUR, opacity=s.face_opacity,
+                                            name="faces", pickable=False, smooth_shading=False,
+                                            specular=0.2)
+        m = P.edges_polydata(empty, np.zeros((0, 2), int))
+        self._meshes["edges"] = m
+        self._actors["edges"] = pl.add_mesh(m, color=EDGE_COLOUR, line_width=s.line_width,
+                                            name="edges", pickable=False, lighting=False)
+        m = P.points_polydata(empty, np.zeros(0, np.uint8))
+        self._meshes["units"] = m
+        self._actors["units"] = pl.add_mesh(
+            m, scalars="state", cmap=state_colours_hex(), clim=(-0.5, 7.5), n_colors=8,
+            show_scalar_bar=False, point_size=s.point_size,
+            render_points_as_spheres=s.points_as_spheres, name="units", pickable=True)
+        m = P.edges_polydata(empty, np.zeros((0, 2), int))
+        self._meshes["link"] = m
+        self._actors["link"] = pl.add_mesh(m, color=HIGHLIGHT_COLOUR, line_width=5,
+                                           name="link", pickable=False, lighting=False)
+        m = P.points_polydata(empty)
+        self._meshes["sel"] = m
+        self._actors["sel"] = pl.add_mesh(m, color="white", point_size=2.2 * s.point_size,
+                                          render_points_as_spheres=True, name="sel",
+                                          pickable=False)
+        self._picker.AddPickList(self._actors["units"])
+        self._caption = pl.add_text("", position="lower_left", font_size=9, color="white",
+                                    name="caption")
+        for k in ("input", "faces", "edges", "units"):
+            self._actors[k].SetVisibility(getattr(s, "show_" + k))
+
+    def set_legend_visible(self, on: bool) -> None:
+        self.settings.show_legend = on
+        if on and self._legend is None:
+            cols = state_colours_float()
+            labels = [[STATE_LABELS[st], cols[int(st)]] for st in UnitState]
+            self._legend = self.plotter.add_legend(labels, bcolor=(0.62, 0.62, 0.65),
+                                                   face="circle", size=(0.15, 0.22),
+                                                   loc="upper right", background_opacity=0.9)
+        elif not on and self._legend is not None:
+            self.plotter.remove_legend()
+            self._legend = None
+        self.render()
+
+    # ------------------------------------------------------------------ input
+    def set_source(self, source, projection: str | None = None) -> None:
+        """Show a new input: its points, a fresh camera, and no network yet."""
+        self.source = source
+        self.frame = None
+        self.clear_selection()
+        pts = source.display_points(self.settings.max_input_points, seed=0)
+        modes = P.projection_modes(source.ambient_dim)
+        mode = projection if projection in modes else modes[0]
+        self._input_points = pts
+        self.projection = P.make_projection(mode, source.ambient_dim, pts)
+        self._update_input()
+        for k in ("faces", "edges", "units"):
+            self._meshes[k].copy_from(P.points_polydata(np.zeros((0, 3), np.float32)))
+        self._update_caption()
+        self.reset_camera()
+
+    def set_projection(self, mode: str) -> None:
+        if self.source is None:
+            return
+        self.projection = P.make_projection(mode, self.source.ambient_dim, self._input_points)
+        self._update_input()
+        self._update_caption()
+        if self.frame is not None:
+            self._update_network(self.frame.snapshot)
+        self.reset_camera()
+
+    def _update_input(self) -> None:
+        self._meshes["input"].copy_from(P.points_polydata(self.projection(self._input_points)))
+
+    def _update_caption(self) -> None:
+        if self.source is None:
+            return
+        d = self.source.ambient_dim
+        txt = f"{self.source.name}  (R^{d})"
+        if d > 3:
+            txt += f"  shown through {self.projection.mode}"
+        self._caption.SetText(0, txt)
+
+    # ------------------------------------------------------------------ frames
+    def show_frame(self, frame) -> None:
+        """Draw ``frame`` (a controller.Frame): swap the data and render once."""
+        if self._closed:
+            return
+        t0 = QtCore.QElapsedTimer()
+        t0.start()
+        self.frame = frame
+        self._update_network(frame.snapshot)
+        self.render()
+        self.frames_drawn += 1
+        self.frame_drawn.emit(frame.serial, t0.nsecsElapsed() * 1e-9)
+
+    def _update_network(self, snap) -> None:
+        X = self.projection(snap.positions) if self.projection else snap.positions[:, :3]
+        st = np.asarray(snap.states, dtype=np.uint8)
+        self._meshes["units"].copy_from(P.points_polydata(X, st), deep=False)
+        if self._actors["edges"].GetVisibility():
+            self._meshes["edges"].copy_from(P.edges_polydata(X, snap.edges), deep=False)
+        if self._actors["faces"].GetVisibility():
+            self._meshes["faces"].copy_from(P.faces_polydata(X, snap.triangles), deep=False)
+        if self.selected >= 0:
+            self._track_selection(snap, X)
+
+    def render(self) -> None:
+        if self._closed:
+            return
+        if self.recorder is not None and self.recorder.active:
+            self.recorder.write(self.plotter)  # renders, then appends the frame
+        else:
+            self.plotter.render()
+
+    # ------------------------------------------------------------------ layers
+    def set_visible(self, layer: str, on: bool) -> None:
+        setattr(self.settings, "show_" + layer, on)
+        self._actors[layer].SetVisibility(bool(on))
+        if on and self.frame is not None and layer in ("edges", "faces"):
+            self._update_network(self.frame.snapshot)
+        self.render()
+
+    def is_visible(self, layer: str) -> bool:
+        return bool(self._actors[layer].GetVisibility())
+
+    def set_face_opacity(self, opacity: float) -> None:
+        self.settings.face_opacity = float(opacity)
+        self._actors["faces"].GetProperty().SetOpacity(float(opacity))
+        self.render()
+
+    def set_point_size(self, size: float) -> None:
+        self.settings.point_size = float(size)
+        self._actors["units"].GetProperty().SetPointSize(float(size))
+        self._actors["sel"].GetProperty().SetPointSize(2.2 * float(size))
+        self.render()
+
+    def set_points_as_spheres(self, on: bool) -> None:
+        self.settings.points_as_spheres = bool(on)
+        self._actors["units"].GetProperty().SetRenderPointsAsSpheres(bool(on))
+        self.render()
+
+    # ------------------------------------------------------------------ camera
+    def reset_camera(self) -> None:
+        b = self._meshes["input"].bounds
+        if self._meshes["input"].n_points:
+            self.plotter.reset_camera(render=False, bounds=b)
+        else:
+            self.plotter.reset_camera(render=False)
+        self.render()
+
+    def view(self, name: str) -> None:
+        """Standard views: +x -x +y -y +z -z iso."""
+        pl = self.plotter
+        neg = name.startswith("-")
+        axis = name.lstrip("+-")
+        if axis == "iso":
+            pl.view_isometric(render=False)
+        elif axis == "x":
+            pl.view_yz(negative=neg, render=False)
+        elif axis == "y":
+            pl.view_xz(negative=neg, render=False)
+        elif axis == "z":
+            pl.view_xy(negative=neg, render=False)
+        else:
+            raise ValueError(f"unknown view {name!r}")
+        self.reset_camera()
+
+    # ------------------------------------------------------------------ picking
+    def eventFilter(self, obj, ev):  # noqa: N802 - Qt API
+        t = ev.type()
+        if t == QtCore.QEvent.MouseButtonPress and ev.button() == QtCore.Qt.LeftButton:
+            self._press_pos = ev.pos()
+        elif t == QtCore.QEvent.MouseButtonRelease and ev.button() == QtCore.Qt.LeftButton:
+            p0, self._press_pos = self._press_pos, None
+            if p0 is not None and (ev.pos() - p0).manhattanLength() <= 3:
+                self.pick_at(ev.pos().x(), ev.pos().y())
+        return False
+
+    def pick_at(self, x: int, y: int) -> int:
+        """Select the unit under widget pixel (x, y) (Qt coordinates, y down)."""
+        if self.frame is None or self._closed:
+            return -1
+        ratio = self.plotter.devicePixelRatioF()
+        h = self.plotter.render_window.GetSize()[1]
+        ok = self._picker.Pick(x * ratio, h - 1 - y * ratio, 0, self.plotter.renderer)
+        i = int(self._picker.GetPointId()) if ok else -1
+        if i >= self.frame.snapshot.n_units:
+            i = -1
+        self.select(i)
+        self.unit_picked.emit(i)
+        return i
+
+    def unit_display_xy(self, i: int) -> tuple[int, int]:
+        """Widget pixel (Qt coordinates) where unit ``i`` is drawn (for tests)."""
+        ren = self.plotter.renderer
+        x, y, z = self._meshes["units"].points[i]
+        ren.SetWorldPoint(float(x), float(y), float(z), 1.0)
+        ren.WorldToDisplay()
+        dx, dy, _ = ren.GetDisplayPoint()
+        ratio = self.plotter.devicePixelRatioF()
+        h = self.plotter.render_window.GetSize()[1]
+        return int(round(dx / ratio)), int(round((h - 1 - dy) / ratio))
+
+    def select(self, i: int) -> None:
+        if self.frame is None or i < 0:
+            self.clear_selection()
+            return
+        self.selected = int(i)
+        self._selected_pos = np.array(self.frame.snapshot.positions[i])
+        X = self._meshes["units"].points
+        self._set_highlight(self.frame.snapshot, X)
+        self.render()
+
+    def clear_selection(self) -> None:
+        self.selected = -1
+        self._selected_pos = None
+        for k in ("link", "sel"):
+            self._meshes[k].copy_from(P.points_polydata(np.zeros((0, 3), np.float32)))
+
+    def _track_selection(self, snap, X) -> None:
+        """Follow the selected unit into a new snapshot (units renumber): nearest unit."""
+        if snap.n_units == 0:
+            self.clear_selection()
+            return
+        d = np.linalg.norm(snap.positions - self._selected_pos, axis=1)
+        self.selected = int(np.argmin(d))
+        self._selected_pos = np.array(snap.positions[self.selected])
+        self._set_highlight(snap, X)
+
+    def _set_highlight(self, snap, X) -> None:
+        i = self.selected
+        nb, link = P.link_edges(snap.edges, i)
+        spokes = np.stack([np.full(len(nb), i), nb], axis=1) if len(nb) else np.zeros((0, 2))
+        self._link_spokes = spokes
+        self._meshes["link"].copy_from(P.edges_polydata(X, link))
+        self._meshes["sel"].copy_from(P.points_polydata(X[[i]]))
+
+    # ------------------------------------------------------------------ images
+    def screenshot(self) -> np.ndarray:
+        """(h, w, 3) uint8 image of the 3D view, freshly rendered."""
+        self.plotter.render()
+        return np.asarray(self.plotter.screenshot(None, return_img=True))
+
+    def close_scene(self) -> None:
+        """Close the render window (after the worker has stopped)."""
+        if self._closed:
+            return
+        if self.recorder is not None:
+            self.recorder.close()
+            self.recorder = None
+        self._closed = True
+        self.plotter.close()
+

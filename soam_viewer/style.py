@@ -1,0 +1,73 @@
+"""Colours and view settings.  The core never knows about colours.
+
+State colours are the lab GUI's ([JS] ``SOAMStateColorCodes``), which match the
+paper's Fig. 7 and Fig. 11 (spec §5.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from soam_core import UnitState
+
+#: UnitState -> (r, g, b) in 0..255, indexed by the state's integer value.
+STATE_RGB: dict[UnitState, tuple[int, int, int]] = {
+    UnitState.ACTIVE: (0, 255, 255),        # cyan
+    UnitState.HABITUATED: (0, 200, 0),      # green
+    UnitState.CONNECTED: (255, 255, 0),     # yellow
+    UnitState.HALF_DISK: (255, 0, 255),     # magenta
+    UnitState.DISK: (255, 0, 0),            # red
+    UnitState.BOUNDARY: (159, 0, 159),      # purple
+    UnitState.PATCH: (191, 0, 0),           # dark red (stable)
+    UnitState.SINGULAR: (0, 0, 255),        # blue
+}
+
+#: Human labels, in state order.
+STATE_LABELS: dict[UnitState, str] = {
+    UnitState.ACTIVE: "active",
+    UnitState.HABITUATED: "habituated",
+    UnitState.CONNECTED: "connected",
+    UnitState.HALF_DISK: "half-disk",
+    UnitState.DISK: "disk",
+    UnitState.BOUNDARY: "boundary",
+    UnitState.PATCH: "patch (stable)",
+    UnitState.SINGULAR: "singular",
+}
+
+
+def state_colours_float() -> list[tuple[float, float, float]]:
+    """The 8 colours in state order, as floats 0..1 (for VTK lookup tables)."""
+    return [tuple(c / 255.0 for c in STATE_RGB[s]) for s in UnitState]
+
+
+def state_colours_hex() -> list[str]:
+    return ["#%02x%02x%02x" % STATE_RGB[s] for s in UnitState]
+
+
+BACKGROUND = "#26282e"
+BACKGROUND_TOP = "#44485a"
+FACE_COLOUR = "#c9c3b6"
+EDGE_COLOUR = "#101010"
+INPUT_COLOUR = "#9aa4b8"
+HIGHLIGHT_COLOUR = "#ffa500"
+TOTAL_COLOUR = "#202020"
+
+
+@dataclass
+class ViewSettings:
+    """Viewer-only settings (never part of SOAMParams)."""
+
+    point_size: float = 9.0
+    points_as_spheres: bool = True
+    line_width: float = 1.5
+    face_opacity: float = 1.0
+    input_point_size: float = 2.0
+    max_input_points: int = 20000
+    show_units: bool = True
+    show_edges: bool = True
+    show_faces: bool = True
+    show_input: bool = False
+    show_legend: bool = True
+    max_fps: float = 30.0
+    multi_samples: int = 0  # MSAA; 0 for software GL / CI, 4-8 on a real GPU
+    chart_max_samples: int = 2000
