@@ -756,7 +756,7 @@ class MainWindow(QtWidgets.QMainWindow):
             s = f.snapshot
             r.update(signals=s.signals, units=s.n_units, edges=int(len(s.edges)),
                      triangles=int(len(s.triangles)), counts=s.counts_by_name(),
-                     converged=bool(s.converged), params=s.params.to_dict())
+                     converged=bool(s.converged))
             if self._topology is not None:
                 r["topology"] = {"at_signals": self._topology[0], **self._topology[1].to_dict()}
         return r
