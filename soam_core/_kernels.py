@@ -68,7 +68,8 @@ I_BRUTE = 9
 I_STOP = 10  # stop the batch when converged (and held)
 I_ADAPT_CONN = 11  # CONNECTED winners habituate r too ([JS] ADAPT_CONNECTED)
 I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_DISK)
-N_IP = 13
+I_NORMALS = 13  # signals compete only among units on their side of the surface
+N_IP = 14
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -184,22 +185,37 @@ def _sqdist(x, pos, u):
 
 
 @njit(cache=True, nogil=True)
-def _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k):
+def _compatible(u, nx, unrm, use_nrm):
+    # a signal competes only among units whose normal does not oppose its own
+    if use_nrm == 0:
+        return True
+    s = 0.0
+    for i in range(nx.shape[0]):
+        s += nx[i] * unrm[u, i]
+    return s >= 0.0
+
+
+@njit(cache=True, nogil=True)
+def _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm):
     for a in range(k):
         best_i[a] = -1
         best_d[a] = np.inf
     for u in range(hiwater):
-        if alive[u]:
+        if alive[u] and _compatible(u, nx, unrm, use_nrm):
             _consider(u, _sqdist(x, pos, u), best_i, best_d, k)
 
 
 @njit(cache=True, nogil=True)
 def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_d, k,
-              cell, qcell, off):
-    """The ``k`` nearest live units of ``x`` (squared distances, ascending)."""
+              cell, qcell, off, nx, unrm, use_nrm):
+    """The ``k`` nearest live units of ``x`` (squared distances, ascending).
+
+    With ``use_nrm``, only units whose normal ``unrm[u]`` has a non-negative
+    dot product with the signal's normal ``nx`` compete.
+    """
     d = x.shape[0]
     if brute != 0 or nalive <= 16:
-        _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k)
+        _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
         return
     for a in range(k):
         best_i[a] = -1
@@ -214,7 +230,7 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
         for i in range(d):
             n_cells *= 2 * r + 1
         if n_cells > 4 * nalive + 64:
-            _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k)
+            _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
             return
         for i in range(d):
             off[i] = -r
@@ -229,7 +245,8 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
                     cell[i] = qcell[i] + off[i]
                 u = head[_cell_hash(cell, mask)]
                 while u >= 0:
-                    _consider(u, _sqdist(x, pos, u), best_i, best_d, k)
+                    if _compatible(u, nx, unrm, use_nrm):
+                        _consider(u, _sqdist(x, pos, u), best_i, best_d, k)
                     u = nxt[u]
             # advance the odometer
             i = 0
@@ -493,8 +510,8 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
 
 # =============================================================================== step
 @njit(cache=True, nogil=True)
-def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
-                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt):
+def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
+                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm):
     """Feed signals ``X[start:stop]`` to the network, one SOAM iteration each.
 
     Parameters
@@ -505,6 +522,11 @@ def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win,
         Local feature size at each signal (used when ``fp[F_LFS] > 0``).
     S : (B,) float64
         Local sample spacing at each signal (used when ``fp[F_LOCAL] > 0``).
+    NX : (B, d) float64
+        Surface normal at each signal (used when ``ip[I_NORMALS]``; rows of
+        zeros compete with every unit).
+    unrm : (C, d) float64
+        Each unit's normal: a running mean of the normals of its signals.
 
     Returns
     -------
@@ -542,6 +564,7 @@ def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win,
     stop_conv = ip[I_STOP]
     adapt_conn = ip[I_ADAPT_CONN]
     adapt_half = ip[I_ADAPT_HALF]
+    use_nrm = ip[I_NORMALS]
 
     kq = 3 if (face != 0 and dim == 2) else 2
     best_i = np.full(3, -1, dtype=np.int64)
@@ -558,8 +581,12 @@ def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win,
         if cnt[C_NFREE] == 0 and cnt[C_HIWATER] >= C:
             return k, STATUS_NEED_CAPACITY
         x = X[k]
+        nx = NX[k]
         nearest_k(x, pos, alive, cnt[C_HIWATER], cnt[C_NALIVE], h, head, nxt, brute,
-                  best_i, best_d, kq, cell, qcell, off)
+                  best_i, best_d, kq, cell, qcell, off, nx, unrm, use_nrm)
+        if best_i[kq - 1] < 0:  # too few units on this side yet: everyone competes
+            nearest_k(x, pos, alive, cnt[C_HIWATER], cnt[C_NALIVE], h, head, nxt, brute,
+                      best_i, best_d, kq, cell, qcell, off, nx, unrm, 0)
         b = best_i[0]
         s = best_i[1]
         t = best_i[2] if kq == 3 else -1
@@ -623,6 +650,8 @@ def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win,
                 mid[i] = 0.5 * (pos[b, i] + x[i])
             v = _new_unit(mid, R, pos, firing, thr, state, last_win, alive, counts, deg, h,
                           head, nxt, prv, bucket, free, cnt, cell)
+            for i in range(d):
+                unrm[v, i] = nx[i]
             if alive[s] and _slot(nbr, deg, b, s) >= 0:
                 _remove_edge(nbr, age, deg, b, s)
             _add_edge(nbr, age, deg, b, v)
@@ -681,6 +710,9 @@ def run_signals(X, L, S, start, stop, fp, ip, pos, firing, thr, state, last_win,
                         pos[j, i] += g * (x[i] - pos[j, i])
                     _grid_move(j, pos, h, head, nxt, prv, bucket, cell)
         last_win[b] = tick
+        if use_nrm != 0:
+            for i in range(d):
+                unrm[b, i] += 0.2 * (nx[i] - unrm[b, i])
 
         # inactivity reaper (spec A13)
         if inact > 0 and tick - cnt[C_LASTREAP] >= reap_every:

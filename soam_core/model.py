@@ -114,17 +114,18 @@ class SOAM:
                 break
         return self
 
-    def partial_fit(self, X, y=None, *, lfs=None, spacing=None,
+    def partial_fit(self, X, y=None, *, lfs=None, spacing=None, normals=None,
                     stop_on_convergence: bool = False) -> "SOAM":
         """Feed the signals ``X`` ((n, d) float) in order, one iteration each.
 
         ``lfs`` and ``spacing`` ((n,) float, working units) give the local
-        feature size and the local sample spacing at each signal, when known.
+        feature size and the local sample spacing at each signal, and
+        ``normals`` ((n, d) float) the surface normal there, when known.
         """
         first = not hasattr(self, "_st")
         X = self._check_X(X, first=first)
         self._feed(self._to_working(X), lfs, stop_on_convergence=stop_on_convergence,
-                   S=spacing)
+                   S=spacing, N=normals)
         return self
 
     def reset(self) -> "SOAM":
@@ -167,9 +168,14 @@ class SOAM:
         return np.ascontiguousarray((X - self.offset_) * self.scale_)
 
     # ---------------------------------------------------------------- state
-    def _allocate(self, d: int, C: int, Kdeg: int = 24) -> None:
+    #: neighbour slots per unit at allocation (grown by 16 when a unit fills them)
+    _initial_degree = 24
+
+    def _allocate(self, d: int, C: int) -> None:
+        Kdeg = self._initial_degree
         st = {}
         st["pos"] = np.zeros((C, d))
+        st["unrm"] = np.zeros((C, d))
         st["firing"] = np.ones(C)
         st["thr"] = np.zeros(C)
         st["state"] = np.zeros(C, dtype=np.int8)
@@ -199,7 +205,7 @@ class SOAM:
         st = self._st
         C = st["pos"].shape[0]
         C2 = 2 * C
-        for k in ("pos", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
+        for k in ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
                   "nxt", "prv", "bucket", "free", "mark", "loc"):
             a = st[k]
             fill = -1 if k in ("nbr", "nxt", "prv", "bucket") else (1 if k == "firing" else 0)
@@ -276,6 +282,7 @@ class SOAM:
         ip[K.I_BRUTE] = int(self.brute_force)
         ip[K.I_ADAPT_CONN] = int(p.adapt_connected)
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
+        ip[K.I_NORMALS] = int(p.normal_witness)
         return fp, ip
 
     @property
@@ -285,7 +292,7 @@ class SOAM:
         derived = getattr(self, "r_min_override", None)
         return float(max(p.r_min, derived)) if derived else p.r_min
 
-    def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None) -> int:
+    def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None, N=None) -> int:
         if not hasattr(self, "_st"):
             self._p = self.params or SOAMParams()
             if self.r_min_ >= self._p.R:
@@ -303,10 +310,13 @@ class SOAM:
                 L = np.asarray(L)[2:]
             if S is not None:
                 S = np.asarray(S)[2:]
+            if N is not None:
+                N = np.asarray(N)[2:]
         L = np.full(len(X), np.inf) if L is None else np.ascontiguousarray(L, dtype=np.float64)
         S = np.zeros(len(X)) if S is None else np.ascontiguousarray(S, dtype=np.float64)
-        if len(L) != len(X) or len(S) != len(X):
-            raise ValueError("lfs and spacing must have one value per signal")
+        N = np.zeros_like(X) if N is None else np.ascontiguousarray(N, dtype=np.float64)
+        if len(L) != len(X) or len(S) != len(X) or N.shape != X.shape:
+            raise ValueError("lfs, spacing and normals must have one row per signal")
         st = self._st
         k, n = 0, len(X)
         while k < n:
@@ -314,11 +324,11 @@ class SOAM:
             ip[K.I_STOP] = int(stop_on_convergence)
             # bounded chunks so the grid follows the network's density
             stop = min(n, k + 20000)
-            k, status = K.run_signals(X, L, S, k, stop, fp, ip, st["pos"], st["firing"], st["thr"],
+            k, status = K.run_signals(X, L, S, N, k, stop, fp, ip, st["pos"], st["firing"], st["thr"],
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
-                                      st["cnt"])
+                                      st["cnt"], st["unrm"])
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
             elif status == K.STATUS_NEED_DEGREE:

@@ -101,6 +101,10 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
+    normal_witness: bool = _choice(False, (False, True),
+                                   "Mesh inputs: a signal competes only among units whose "
+                                   "normal (mean of their signals' normals) does not oppose "
+                                   "its own, so the two sides of a thin part never connect.")
     face_completion: bool = _choice(False, (False, True),
                                     "Close a triangle whose third edge is missing when a "
                                     "signal witnesses it (lab code option).")

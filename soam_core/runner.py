@@ -22,7 +22,7 @@ from .sources import Source
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
 
-__all__ = ["make_model", "run", "finish", "RunResult"]
+__all__ = ["make_model", "feed", "run", "finish", "RunResult"]
 
 
 def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
@@ -189,6 +189,15 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     return res
 
 
+def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
+         stop_on_convergence: bool = False) -> SOAM:
+    """Draw ``n`` signals from ``source`` with ``rng`` and feed them to ``model``,
+    with everything the source knows about them (LFS, spacing, normals)."""
+    X, L, S, N = source.sample_full(n, rng)
+    return model.partial_fit(X, lfs=L, spacing=S, normals=N,
+                             stop_on_convergence=stop_on_convergence)
+
+
 def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
         max_signals: int = 3_000_000, batch: int = 50_000,
         progress: Callable[[SOAM, float], None] | None = None,
@@ -205,8 +214,7 @@ def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
     done = 0
     while done < max_signals:
         n = min(batch, max_signals - done)
-        X, L, S = source.sample_spacing(n, rng)
-        m.partial_fit(X, lfs=L, spacing=S, stop_on_convergence=True)
+        feed(m, source, n, rng, stop_on_convergence=True)
         done = m.n_signals_
         history.append((done, m.counts_))
         if progress is not None:

@@ -67,11 +67,15 @@ class Source:
         size at each ((n,) float, ``inf`` where unknown)."""
         raise NotImplementedError
 
-    def sample_spacing(self, n: int, rng: np.random.Generator):
-        """Signals, local feature size, and local sample spacing (0 where the
-        source draws fresh points, which bounds nothing)."""
+    def sample_full(self, n: int, rng: np.random.Generator):
+        """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
+
+        ``spacing`` is the local sample spacing (0 where the source draws
+        fresh points, which bounds nothing); ``normals`` the surface normal
+        (rows of zeros where unknown).  Uses ``rng`` exactly as ``sample``.
+        """
         X, L = self.sample(n, rng)
-        return X, L, np.zeros(n)
+        return X, L, np.zeros(n), np.zeros_like(X)
 
     def display_points(self, max_points: int = 20000, seed: int = 0) -> np.ndarray:
         """Up to ``max_points`` input points (working coordinates), for drawing."""
@@ -125,11 +129,13 @@ class PointSetSource(Source):
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         return self.points[idx], L
 
-    def sample_spacing(self, n, rng):
-        """Like :meth:`sample`, plus the local sample spacing at each signal."""
+    normals: np.ndarray | None = None
+
+    def sample_full(self, n, rng):
         idx = rng.integers(0, self.n_points, size=n)
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
-        return self.points[idx], L, self.local_spacing[idx]
+        N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
+        return self.points[idx], L, self.local_spacing[idx], N
 
     def display_points(self, max_points=20000, seed=0):
         if self.n_points <= max_points:
@@ -148,6 +154,10 @@ class MeshSource(PointSetSource):
         ref = analyse(len(V), np.zeros((0, 2), np.int64), F, 2)
         super().__init__(V, name=name, dim_hint=2, reference=ref, lfs=lfs)
         self.faces = F
+        if V.shape[1] == 3:
+            from .lfs import vertex_normals
+
+            self.normals = vertex_normals(V, F)
         self.sampling = sampling
         if sampling == "surface":
             W = self.points
@@ -158,26 +168,35 @@ class MeshSource(PointSetSource):
             self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
 
-    def sample_spacing(self, n, rng):
+    def sample_full(self, n, rng):
         if self.sampling != "surface":
-            return super().sample_spacing(n, rng)
-        X, L = self.sample(n, rng)
-        return X, L, np.zeros(n)
+            return super().sample_full(n, rng)
+        X, L, F, w = self._surface(n, rng)
+        N = np.zeros_like(X)
+        if self.normals is not None:
+            N = (w[:, :1] * self.normals[F[:, 0]] + w[:, 1:2] * self.normals[F[:, 1]]
+                 + w[:, 2:] * self.normals[F[:, 2]])
+        return X, L, np.zeros(n), N
 
     def sample(self, n, rng):
         if self.sampling != "surface":
             return super().sample(n, rng)
+        X, L, _, _ = self._surface(n, rng)
+        return X, L
+
+    def _surface(self, n, rng):
         t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)
         r1 = np.sqrt(rng.random(n))[:, None]
         r2 = rng.random(n)[:, None]
         W = self.points
         F = self.faces[t]
-        X = (1 - r1) * W[F[:, 0]] + r1 * (1 - r2) * W[F[:, 1]] + r1 * r2 * W[F[:, 2]]
+        w = np.hstack([1 - r1, r1 * (1 - r2), r1 * r2])
+        X = w[:, :1] * W[F[:, 0]] + w[:, 1:2] * W[F[:, 1]] + w[:, 2:] * W[F[:, 2]]
         if self.lfs is not None:
             L = np.minimum(np.minimum(self.lfs[F[:, 0]], self.lfs[F[:, 1]]), self.lfs[F[:, 2]])
         else:
             L = np.full(n, np.inf)
-        return X, L
+        return X, L, F, w
 
     def describe(self):
         d = super().describe()

@@ -1,0 +1,110 @@
+"""Numbers of the spec (§4) observed in the compiled network itself."""
+
+import numpy as np
+import pytest
+
+from soam_core import SOAM, SOAMParams, UnitState
+from soam_core import _kernels as K
+from soam_core.params import preset
+
+
+def test_firing_counter_sequence_and_habituation_at_ninth_win():
+    """Unit 0 wins every signal (signals sit on it): f follows spec §4.1 and the
+    unit becomes HABITUATED exactly at its 9th win."""
+    m = SOAM(SOAMParams(), scale_to=None, random_state=0)
+    start = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]])
+    m.partial_fit(start)  # the two initial units, no signal processed yet
+    assert m.n_signals_ == 0 and m.n_units_ == 2
+    expected = [0.6997, 0.5166, 0.4050, 0.3370, 0.2955, 0.2703, 0.2548, 0.2454, 0.2397]
+    for k, f in enumerate(expected, 1):
+        m.partial_fit(np.zeros((1, 3)))
+        snap = m.snapshot()
+        i = int(np.argmin(np.linalg.norm(snap.positions, axis=1)))
+        assert snap.firing[i] == pytest.approx(f, abs=1e-4)
+        state = UnitState(snap.states[i])
+        assert state == (UnitState.HABITUATED if k == 9 else UnitState.ACTIVE), k
+
+
+def test_floor_and_threshold_constants():
+    p = SOAMParams()
+    assert 1 - 1 / p.alpha_h == pytest.approx(0.230769, abs=1e-6)
+    assert 1 - p.alpha_h / p.tau_f == pytest.approx(0.60961, abs=1e-5)
+    assert preset("paper").alpha_r == pytest.approx(1 / 24.5)
+
+
+def _sphere(rng, n):
+    X = rng.normal(size=(n, 3))
+    return X / np.linalg.norm(X, axis=1, keepdims=True)
+
+
+def test_grid_search_matches_brute_force(rng):
+    pos = rng.uniform(0, 256, size=(3000, 4))
+    alive = np.ones(3000, dtype=np.bool_)
+    alive[::7] = False
+    for h in (2.0, 9.0, 40.0):
+        head = np.full(8192, -1, np.int64)
+        nxt = np.full(3000, -1, np.int64)
+        prv = np.full(3000, -1, np.int64)
+        bucket = np.full(3000, -1, np.int64)
+        K.grid_rebuild(pos, alive, 3000, h, head, nxt, prv, bucket)
+        for x in rng.uniform(-20, 276, size=(200, 4)):
+            out = []
+            for brute in (0, 1):
+                bi = np.full(3, -1, np.int64)
+                bd = np.full(3, np.inf)
+                K.nearest_k(x, pos, alive, 3000, int(alive.sum()), h, head, nxt, brute, bi, bd,
+                            3, np.zeros(4, np.int64), np.zeros(4, np.int64), np.zeros(4, np.int64),
+                            np.zeros(4), np.zeros((3000, 4)), 0)
+                out.append(bi.copy())
+            assert (out[0] == out[1]).all()
+
+
+def test_grid_and_brute_force_runs_are_identical(rng):
+    X = _sphere(rng, 5000)
+    snaps = []
+    for brute in (False, True):
+        m = SOAM(SOAMParams(), random_state=3, brute_force=brute)
+        m.fit(X, max_signals=60_000)
+        snaps.append(m.snapshot())
+    a, b = snaps
+    assert a.n_units == b.n_units and a.signals == b.signals
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.edges, b.edges)
+    np.testing.assert_array_equal(a.states, b.states)
+
+
+def test_same_seed_same_run_and_capacity_growth(rng):
+    X = _sphere(rng, 5000)
+    runs = []
+    for cap in (16, 4096):  # a tiny capacity forces many re-allocations
+        m = SOAM(SOAMParams(), random_state=11, capacity=cap)
+        m.fit(X, max_signals=40_000)
+        runs.append(m.snapshot())
+    np.testing.assert_array_equal(runs[0].positions, runs[1].positions)
+    np.testing.assert_array_equal(runs[0].edges, runs[1].edges)
+    other = SOAM(SOAMParams(), random_state=12).fit(X, max_signals=40_000).snapshot()
+    assert other.n_units != runs[0].n_units or not np.array_equal(other.positions,
+                                                                  runs[0].positions)
+
+
+def test_degree_growth_gives_the_same_run(rng):
+    X = _sphere(rng, 5000)
+    runs = []
+    for k0 in (4, 24):
+        m = SOAM(SOAMParams(), random_state=2)
+        m._initial_degree = k0  # 4 slots fill at once: the arrays must grow mid-batch
+        m.fit(X, max_signals=30_000)
+        runs.append((m._st["nbr"].shape[1], m.snapshot()))
+    assert runs[0][0] > 4
+    np.testing.assert_array_equal(runs[0][1].positions, runs[1][1].positions)
+    np.testing.assert_array_equal(runs[0][1].edges, runs[1][1].edges)
+
+
+def test_inactivity_reaper_removes_dead_component():
+    m = SOAM(SOAMParams(inactivity_limit=1000), scale_to=None, random_state=0)
+    m.partial_fit(np.array([[0.0, 0, 0], [1.0, 0, 0]]))
+    m.partial_fit(np.tile([[200.0, 200, 200]], (30, 1)))  # grows a unit far away
+    n_before = m.n_units_
+    m.partial_fit(np.tile([[0.0, 0, 0]], (3000, 1)))
+    assert m.n_units_ < n_before
+    assert m.n_units_ >= 2

@@ -1,0 +1,118 @@
+"""Bad inputs get one clear line naming the file and the problem, and exit status 2."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from soam_core import InputError, load_input
+from soam_core.cli import main
+
+
+def _cli(args, capsys):
+    rc = main(args)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def write(path, text):
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("case", [
+    "missing", "folder", "unknown_ext", "empty", "too_few", "nan", "identical", "bad_number",
+    "ragged", "one_coordinate", "corrupt_ply", "corrupt_obj", "npy_1d", "npy_text",
+    "dim_does_not_fit", "unknown_shape",
+])
+def test_bad_input_reports_file_and_problem(case, tmp_path, capsys):
+    p = tmp_path
+    expected = {
+        "missing": (str(p / "nope.ply"), "no such file"),
+        "folder": (str(p), "folder"),
+        "unknown_ext": (write(p / "a.dat", "1 2 3\n"), "unknown format"),
+        "empty": (write(p / "e.xyz", ""), "empty"),
+        "too_few": (write(p / "few.xyz", "0 0 0\n1 0 0\n"), "too few points"),
+        "nan": (write(p / "nan.xyz", "0 0 0\n1 0 0\nnan 1 0\n0 1 1\n1 1 1\n"), "line 3"),
+        "identical": (write(p / "same.csv", "1,2,3\n" * 10), "identical"),
+        "bad_number": (write(p / "bad.txt", "0 0 0\n1 0 0\n0 1 x\n"), "line 3: 'x'"),
+        "ragged": (write(p / "rag.xyz", "0 0 0\n1 0 0\n0 1\n"), "line 3"),
+        "one_coordinate": (write(p / "one.xyz", "1\n2\n3\n4\n5\n"), "at least 2 coordinates"),
+        "corrupt_ply": (write(p / "c.ply", "ply\nformat ascii 1.0\nelement vertex 5\n"
+                              "property float x\nend_header\n1\n2\n"), "c.ply"),
+        "corrupt_obj": (write(p / "c.obj", "v 1 2\nf 1 2 9\n"), "c.obj"),
+        "npy_1d": (None, "shape"),
+        "npy_text": (None, "not numeric"),
+        "dim_does_not_fit": (None, "does not fit"),
+        "unknown_shape": ("doughnut", "no such file"),
+    }
+    spec, fragment = expected[case]
+    extra = []
+    if case == "npy_1d":
+        spec = str(p / "v.npy")
+        np.save(spec, np.arange(10.0))
+    if case == "npy_text":
+        spec = str(p / "s.npy")
+        np.save(spec, np.array([["a", "b"], ["c", "d"]] * 3))
+    if case == "dim_does_not_fit":
+        spec = write(p / "plane.xyz", "\n".join(f"{x} {y}" for x in range(4) for y in range(4)))
+        extra = ["--dim", "2"]
+    rc, out, err = _cli(["run", spec, "--max-signals", "1000"] + extra, capsys)
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert fragment in lines[0], lines[0]
+    if case not in ("unknown_shape",):
+        assert os.path.basename(spec.rstrip("/")) in lines[0]
+
+
+def test_bad_parameter_value_is_one_line(capsys):
+    rc, _, err = _cli(["run", "sphere", "--set", "eta_b=2"], capsys)
+    assert rc == 2 and "eta_b" in err and len(err.strip().splitlines()) == 1
+    rc, _, err = _cli(["run", "sphere", "--set", "nonsense=1"], capsys)
+    assert rc == 2 and "unknown parameter" in err
+
+
+def test_bad_usage_exits_2():
+    r = subprocess.run([sys.executable, "-m", "soam_core", "run"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def test_failed_export_leaves_no_file_and_keeps_report(tmp_path, capsys):
+    out = tmp_path / "missing_dir" / "net.ply"
+    rc, _, err = _cli(["run", "torus", "--out", str(out), "--max-signals", "20000"], capsys)
+    assert rc == 2 and "missing_dir" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_load_input_kinds(tmp_path, data_dir):
+    pts = np.random.default_rng(0).normal(size=(200, 3))
+    np.save(tmp_path / "c.npy", pts)
+    np.savetxt(tmp_path / "c.csv", pts, delimiter=",", header="x,y,z", comments="")
+    np.savetxt(tmp_path / "c.xyz", pts)
+    for name in ("c.npy", "c.csv", "c.xyz"):
+        s = load_input(str(tmp_path / name))
+        assert s.n_points == 200 and s.reference is None
+        X, L = s.sample(10, np.random.default_rng(0))
+        assert X.shape == (10, 3) and X.min() >= 0 and X.max() <= 256 + 1e-9
+    m = load_input(str(data_dir / "torus.ply"))
+    assert m.reference.euler == 0 and m.reference.orientable and m.reference.genus == 1
+    surf = load_input(str(data_dir / "torus.ply"), sampling="surface")
+    assert surf.spacing is None
+    with pytest.raises(InputError):
+        load_input(str(tmp_path / "c.npy"), sampling="surface")
+
+
+@pytest.mark.parametrize("fmt", ["obj", "off", "stl"])
+def test_mesh_formats_give_the_reference(fmt, tmp_path, data_dir):
+    import trimesh
+
+    mesh = trimesh.load(data_dir / "torus.ply")
+    path = tmp_path / f"t.{fmt}"
+    mesh.export(path)
+    src = load_input(str(path))
+    assert src.reference.euler == 0 and src.reference.genus == 1
