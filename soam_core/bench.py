@@ -115,17 +115,17 @@ def _base_row(job: Job) -> dict:
 
 
 @lru_cache(maxsize=4)
-def _cached_source(spec: str, sampling: str, dim, stamp):
-    return load_input(spec, sampling=sampling, dim=dim)
+def _cached_source(spec: str, sampling: str, dim, lfs: bool, stamp):
+    return load_input(spec, sampling=sampling, dim=dim, lfs=lfs)
 
 
-def _load(spec: str, sampling: str, dim):
+def _load(spec: str, sampling: str, dim, lfs: bool):
     try:
         st = os.stat(spec)
         stamp = (st.st_mtime_ns, st.st_size)
     except OSError:
         stamp = None
-    return _cached_source(spec, sampling, dim, stamp)
+    return _cached_source(spec, sampling, dim, lfs, stamp)
 
 
 def run_job(job: Job) -> dict:
@@ -143,13 +143,14 @@ def run_job(job: Job) -> dict:
     t0 = time.perf_counter()
     try:
         over = dict(job.overrides)
-        src = _load(job.input, job.sampling, over.get("dim"))
+        p = preset(job.preset).replace(**over)
+        # the local feature size is costly to estimate and used only with lfs_factor > 0
+        src = _load(job.input, job.sampling, over.get("dim"), p.lfs_factor > 0)
         ref = src.reference
         row.update(vertices=src.n_points, ref_euler=None if ref is None else ref.euler,
                    ref_orientable=None if ref is None else ref.orientable,
                    ref_genus=None if ref is None else ref.genus,
                    ref_components=None if ref is None else ref.n_components)
-        p = preset(job.preset).replace(**over)
         if "dim" not in over:
             p = p.replace(dim=src.dim_hint)
         res = runner.run(src, p, seed=job.seed, max_signals=job.max_signals)
