@@ -1,4 +1,4 @@
-"""``soam bench``: the paper's test-set experiment in batch, on all cores or a Dask cluster.
+"""soam bench: the paper's test-set experiment in batch, on all cores or a Dask cluster.
 
 Every (input, parameter set, seed) is one *job*, and a job is a pure function
 of those three (:func:`run_job`): it loads the input, runs
@@ -801,6 +801,17 @@ def _cpu_count() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def _count(text: str) -> int:
+    """An integer, also written as 3e6 or 3_000_000."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v.is_integer():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
+    return int(v)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Define ``soam bench``'s options on ``p`` (a subparser)."""
     p.add_argument("inputs", nargs="+", metavar="INPUT",
@@ -814,7 +825,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    metavar="NAME=V1[,V2...]",
                    help="set a parameter; several values sweep it, several --set options "
                         "sweep their cartesian product (dim defaults to each input's own)")
-    p.add_argument("--max-signals", type=int, default=3_000_000, metavar="N",
+    p.add_argument("--max-signals", type=_count, default=3_000_000, metavar="N",
                    help="signal budget per run (default: 3,000,000)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help=f"local worker processes (default: all cores, here {_cpu_count()})")
@@ -882,7 +893,8 @@ def main(args: argparse.Namespace) -> int:
     by_index = {j.index: j for j in jobs}
     progress = Progress(len(jobs), quiet=getattr(args, "quiet", False))
     if not progress.quiet:
-        print(f"soam bench: {len(jobs)} jobs on {executor} → {out}", file=sys.stderr)
+        print(f"soam bench: {len(jobs)} job{'s' if len(jobs) != 1 else ''} on {executor} → {out}",
+              file=sys.stderr)
 
     def on_result(res: dict) -> None:
         job = by_index[_index_of(res["row"], jobs)]
