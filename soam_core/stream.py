@@ -19,7 +19,7 @@ have been fed.
 from __future__ import annotations
 
 import time
-from typing import Generator
+from typing import Callable, Generator
 
 import numpy as np
 
@@ -34,7 +34,7 @@ __all__ = ["run_stream"]
 def run_stream(model: SOAM, source: Source, *, seed=0, batch: int = 2000,
                min_interval_s: float = 1 / 30, max_signals: int | None = None,
                stop_on_convergence: bool = True, max_overhead: float = 0.1,
-               triangles: bool = True,
+               triangles: bool = True, ready: Callable[[], bool] | None = None,
                ) -> Generator[Snapshot, SOAMParams | None, None]:
     """Run ``model`` on ``source``, yielding snapshots on a time budget.
 
@@ -66,6 +66,10 @@ def run_stream(model: SOAM, source: Source, *, seed=0, batch: int = 2000,
         are snapshotted less often, so streaming does not slow the core).
     triangles : bool
         Include the 3-cliques in each snapshot (surfaces).
+    ready : callable or None
+        Back-pressure: if given, a snapshot (other than the final one) is
+        taken only when ``ready()`` is true, e.g. once the consumer has taken
+        the previous one; until then batches keep running.
 
     Yields
     ------
@@ -106,7 +110,7 @@ def run_stream(model: SOAM, source: Source, *, seed=0, batch: int = 2000,
         interval = min_interval_s
         if min_interval_s > 0 and max_overhead > 0:
             interval = max(interval, snap_cost / max_overhead)
-        if not finished and now - last_yield < interval:
+        if not finished and (now - last_yield < interval or (ready is not None and not ready())):
             continue
         t0 = time.perf_counter()
         snap = model.snapshot(triangles=triangles)

@@ -77,7 +77,7 @@ class RunWorker(QtCore.QThread):
 
     def __init__(self, source: sc.Source, params: sc.SOAMParams, *, seed: int = 0,
                  speed: int = 500, budget: int | None = None, run_id: int = 0,
-                 frame_rate: float = 30.0, topology_overhead: float = 0.05, parent=None):
+                 frame_rate: float = 30.0, topology_overhead: float = 0.03, parent=None):
         super().__init__(parent)
         self.source = source
         self.seed = int(seed)
@@ -96,11 +96,14 @@ class RunWorker(QtCore.QThread):
         # mailbox
         self._lock = threading.Lock()
         self._latest: Frame | None = None
+        self._taken = True
         self._samples: list[tuple[int, np.ndarray]] = []
         self._serial = 0
         self.result: RunResult | None = None
         self.error: str | None = None
         self.signals_fed = 0  # for benchmarks: read without the lock (int is atomic)
+        self.topology_seconds = 0.0
+        self.finish_seconds = 0.0
 
     # ------------------------------------------------------------ commands (any thread)
     def play(self) -> None:
@@ -157,8 +160,15 @@ class RunWorker(QtCore.QThread):
 
     # ------------------------------------------------------------ mailbox (GUI thread)
     def take_latest(self) -> Frame | None:
+        """The newest frame (the GUI calls this on its timer); marks it taken."""
         with self._lock:
-            return self._latest
+            f = self._latest
+            fresh = not self._taken
+            self._taken = True
+        if fresh:
+            with self._cv:
+                self._cv.notify_all()
+        return f
 
     def drain_samples(self) -> list[tuple[int, np.ndarray]]:
         with self._lock:
@@ -168,6 +178,7 @@ class RunWorker(QtCore.QThread):
     def _publish(self, frame: Frame, sample: bool = True) -> None:
         with self._lock:
             self._latest = frame
+            self._taken = False
             if sample:
                 self._samples.append((frame.snapshot.signals, frame.snapshot.counts))
 
@@ -250,9 +261,12 @@ class RunWorker(QtCore.QThread):
                 if send_params is not None:
                     model.set_params(params=send_params)
                     send_params = None
+                # flat out: a snapshot only once the GUI took the previous one
                 gen = run_stream(model, self.source, seed=rng, batch=batch,
                                  min_interval_s=(1 / 30 if flat_out else 0.0),
-                                 max_signals=budget, stop_on_convergence=stop_conv)
+                                 max_signals=budget, stop_on_convergence=stop_conv,
+                                 max_overhead=0.05,
+                                 ready=(lambda: self._taken) if flat_out else None)
                 gen_key, gen_started = key, False
             t0 = time.perf_counter()
             try:
@@ -287,8 +301,10 @@ class RunWorker(QtCore.QThread):
             topo = lt = None
             result = None
             if finished:
+                c0 = time.perf_counter()
                 result = finish(model, self.source, self._params, seed=self.seed,
                                 seconds=t_run, history=history)
+                self.finish_seconds = time.perf_counter() - c0
                 topo, lt = result.topology, result.link_types
                 self.result = result
                 done = True
@@ -304,6 +320,7 @@ class RunWorker(QtCore.QThread):
                 cost = time.perf_counter() - c0
                 # topology about once a second, and at most topology_overhead of the time
                 next_topo = time.perf_counter() + max(1.0, cost / self._topo_overhead)
+                self.topology_seconds += cost
             self._serial += 1
             self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result))
             if finished:
@@ -311,12 +328,16 @@ class RunWorker(QtCore.QThread):
                 self.run_finished.emit(result)
                 continue
             if not flat_out and not stepping:
-                # paced: one batch of `speed` signals per frame
+                # paced: one batch of `speed` signals per drawn frame, at most frame_rate
+                # frames a second, and never ahead of the GUI (so a movie frame is
+                # always `speed` signals)
                 wait = self._frame_period - (time.perf_counter() - last_frame_t)
-                if wait > 0:
-                    with self._cv:
+                with self._cv:
+                    if wait > 0:
                         self._cv.wait_for(lambda: self._quit or not self._playing
                                           or self._pending is not None, timeout=wait)
+                    while not (self._taken or self._quit or not self._playing):
+                        self._cv.wait(0.25)
                 last_frame_t = time.perf_counter()
         if gen is not None:
             gen.close()

@@ -80,6 +80,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._drawn: Frame | None = None
         self._topology = None  # (signals, Topology) last known
         self._last_chart = 0.0
+        self._next_draw = 0.0
         self._closing = False
         self.recorder: MovieRecorder | None = None
 
@@ -611,12 +612,18 @@ class MainWindow(QtWidgets.QMainWindow):
             self._last_chart = now
         if f is None or f is self._drawn or self._closing:
             return
-        if self.scene.projection is None:
+        if self.scene.projection is None or now < self._next_draw:
             return
         self._drawn = f
         if f.topology is not None:
             self._topology = (f.snapshot.signals, f.topology)
         self.scene.show_frame(f)
+        if c.speed == MAX_SPEED and c.playing and self.settings.max_render_duty < 1:
+            dt = time.perf_counter() - now
+            duty = max(0.05, self.settings.max_render_duty)
+            self._next_draw = time.perf_counter() + dt * (1 - duty) / duty
+        else:
+            self._next_draw = 0.0
         self._update_numbers(f)
         if self.recorder is not None:
             self.status_fields["rec"].setText(f"● REC {self.recorder.frames} frames")

@@ -69,5 +69,8 @@ class ViewSettings:
     show_input: bool = False
     show_legend: bool = True
     max_fps: float = 30.0
+    #: while the core runs flat out, the GUI spends at most this fraction of its
+    #: time drawing (leaves CPU to the core on small machines / software GL)
+    max_render_duty: float = 0.5
     multi_samples: int = 0  # MSAA; 0 for software GL / CI, 4-8 on a real GPU
     chart_max_samples: int = 2000

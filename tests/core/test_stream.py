@@ -106,3 +106,22 @@ def test_bad_arguments(torus):
         next(run_stream(m, torus, batch=0))
     with pytest.raises(ValueError):
         next(run_stream(m, torus, min_interval_s=-1))
+
+
+def test_ready_gives_back_pressure(torus):
+    """No snapshot is taken while the consumer is not ready (batches keep running)."""
+    m = make_model(torus, _params(torus), seed=0)
+    state = {"ready": False, "calls": 0}
+
+    def ready():
+        state["calls"] += 1
+        if state["calls"] >= 5:
+            state["ready"] = True
+        return state["ready"]
+
+    gen = run_stream(m, torus, seed=0, batch=100, min_interval_s=0, ready=ready,
+                     stop_on_convergence=False)
+    s = next(gen)
+    gen.close()
+    assert state["calls"] == 5
+    assert s.signals >= 5 * 100 - 2

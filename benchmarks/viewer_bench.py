@@ -1,0 +1,243 @@
+"""Viewer benchmark: frames drawn per second, snapshot latency, and what the
+viewer costs the core.
+
+Run under Xvfb with software rendering (Mesa llvmpipe)::
+
+    xvfb-run -a -s "-screen 0 1280x1024x24" .venv/bin/python benchmarks/viewer_bench.py
+
+Part 1 (render): the real MainWindow (1280x860) is fed synthetic snapshots of
+about 500, 5,000 and 20,000 units (a torus grid: ~3n edges, ~2n triangles,
+random states) by a producer thread at 60 Hz through the same "latest only"
+mailbox the worker uses; the window's own frame timer (uncapped here) pulls
+and draws them.  fps = frames drawn per second; latency = snapshot published
+-> drawn (render finished), median and 90th percentile.
+
+Part 2 (core cost): the core's signals/s on the same input, seed and batch
+size, (a) alone in a plain ``partial_fit`` loop in this process (baseline) and
+(b) running in the viewer's worker thread flat out with the window drawing
+every new snapshot.  Runs alternate; medians; ratio = viewer / baseline.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import threading
+import time
+
+os.environ.setdefault("QT_API", "pyqt5")
+
+import numpy as np  # noqa: E402
+
+
+def synthetic_frame(n_target: int, serial: int, rng, params):
+    from soam_core.snapshot import Snapshot
+    from soam_core.states import count_states
+    from soam_viewer.controller import Frame
+
+    a = int(round(np.sqrt(n_target / 2.0)))
+    nu, nv = 2 * a, a
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, nu, endpoint=False),
+                       np.linspace(0, 2 * np.pi, nv, endpoint=False), indexing="ij")
+    Rr, r = 90.0, 36.0
+    P = np.stack([(Rr + r * np.cos(v)) * np.cos(u), (Rr + r * np.cos(v)) * np.sin(u),
+                  r * np.sin(v)], axis=-1).reshape(-1, 3) + 128.0
+    P += rng.normal(scale=0.6, size=P.shape)  # a new, moving network each frame
+    n = len(P)
+    idx = np.arange(n).reshape(nu, nv)
+    i0 = idx
+    i1 = np.roll(idx, -1, axis=0)
+    i2 = np.roll(idx, -1, axis=1)
+    i3 = np.roll(i1, -1, axis=1)
+    tris = np.concatenate([np.stack([i0, i1, i3], -1).reshape(-1, 3),
+                           np.stack([i0, i3, i2], -1).reshape(-1, 3)]).astype(np.int32)
+    e = np.concatenate([np.stack([i0, i1], -1).reshape(-1, 2), np.stack([i0, i2], -1).reshape(
+        -1, 2), np.stack([i0, i3], -1).reshape(-1, 2)])
+    edges = np.sort(e, axis=1).astype(np.int32)
+    states = rng.integers(0, 8, n).astype(np.int8)
+    snap = Snapshot.build(
+        signals=serial * 1000, positions=P, edges=edges, triangles=tris, states=states,
+        firing=np.ones(n), thresholds=np.full(n, 10.0), last_win=np.zeros(n, np.int64),
+        counts=count_states(states), converged=False, first_convergence=-1, params=params,
+        scale=1.0, offset=np.zeros(3), stats={})
+    return Frame(snap, run_id=1, serial=serial, signals_per_s=0.0)
+
+
+def bench_render(app, window_cls, sizes, seconds):
+    import soam_core as sc
+    from soam_viewer.style import ViewSettings
+
+    params = sc.preset("default")
+    out = []
+    for n in sizes:
+        w = window_cls("torus", autoplay=False, settings=ViewSettings(max_fps=1000.0))
+        w.resize(1280, 860)
+        w.show()
+        t_end = time.perf_counter() + 30
+        while w.controller.loading and time.perf_counter() < t_end:
+            app.processEvents()
+            time.sleep(0.01)
+        w.controller.pause()
+        # pre-build a ring of frames so the producer costs little
+        rng = np.random.default_rng(0)
+        ring = [synthetic_frame(n, k, rng, params) for k in range(6)]
+        n_units = ring[0].snapshot.n_units
+        lock = threading.Lock()
+        box = {"f": None}
+        stop = threading.Event()
+
+        def producer():
+            k = 0
+            from soam_viewer.controller import Frame
+            while not stop.is_set():
+                base = ring[k % len(ring)]
+                f = Frame(base.snapshot, 1, k + 1, 0.0, emitted_at=time.perf_counter())
+                with lock:
+                    box["f"] = f
+                k += 1
+                stop.wait(1 / 60)
+
+        def take():
+            with lock:
+                return box["f"]
+
+        w.controller.take_latest = take
+        w.controller.drain_samples = lambda: []
+        w.scene.set_source(sc.load_input("torus"))
+        lat = []
+        drawn_t = []
+
+        def on_drawn(serial, dt):
+            f = w.scene.frame
+            drawn_t.append(time.perf_counter())
+            lat.append(drawn_t[-1] - f.emitted_at)
+
+        w.scene.frame_drawn.connect(on_drawn)
+        th = threading.Thread(target=producer, daemon=True)
+        th.start()
+        t0 = time.perf_counter()
+        warm = 1.0
+        while time.perf_counter() - t0 < seconds + warm:
+            app.processEvents()
+        stop.set()
+        th.join()
+        ts = np.array(drawn_t)
+        keep = ts > t0 + warm
+        fps = keep.sum() / seconds
+        L = np.array(lat)[keep] * 1000
+        out.append((n_units, fps, float(np.median(L)), float(np.percentile(L, 90))))
+        print(f"  {n_units:>6} units  {fps:5.1f} fps   latency median {np.median(L):6.1f} ms"
+              f"   p90 {np.percentile(L, 90):6.1f} ms", flush=True)
+        w.close()
+        app.processEvents()
+    return out
+
+
+def _core_params():
+    import soam_core as sc
+    return sc.preset("default").replace(R=8.0)
+
+
+def baseline_rate(source, params, signals, batch, seed=0):
+    from soam_core.runner import make_model
+
+    m = make_model(source, params, seed=seed)
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    done = 0
+    while done < signals:
+        X, L = source.sample(min(batch, signals - done), rng)
+        m.partial_fit(X, lfs=L, stop_on_convergence=True)
+        done = m.n_signals_
+        if m.converged_:
+            break
+    dt = time.perf_counter() - t0
+    return done / dt, m.n_units_
+
+
+def viewer_rate(app, window_cls, spec, params, signals):
+    from soam_viewer.controller import MAX_SPEED
+
+    w = window_cls(spec, params=params, speed=MAX_SPEED, budget=signals, autoplay=False)
+    w.resize(1280, 860)
+    w.show()
+    while w.controller.loading or w.controller.worker is None:
+        app.processEvents()
+        time.sleep(0.005)
+    for _ in range(20):
+        app.processEvents()
+        time.sleep(0.01)
+    t0 = time.perf_counter()
+    w.controller.play()
+    while w.controller.result is None and w.controller.worker.isRunning():
+        app.processEvents()
+        time.sleep(0.002)
+    worker = w.controller.worker
+    # the end-of-run check (finish(): link types, orientation, topology) is not streaming
+    dt = time.perf_counter() - t0 - worker.finish_seconds
+    res = w.controller.result
+    frames = w.scene.frames_drawn
+    w.close()
+    app.processEvents()
+    return res.snapshot.signals / dt, res.snapshot.n_units, frames / dt
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", default="500,5000,20000")
+    ap.add_argument("--seconds", type=float, default=4.0, help="render time per size")
+    ap.add_argument("--signals", type=int, default=400_000, help="signals per core run")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--skip-render", action="store_true")
+    ap.add_argument("--skip-core", action="store_true")
+    args = ap.parse_args(argv)
+
+    import pyvista as pv
+
+    pv.global_theme.multi_samples = 0
+    import soam_core as sc
+    from soam_core.model import warm_up
+    from soam_viewer.app import make_app
+    from soam_viewer.controller import FLAT_OUT_BATCH
+    from soam_viewer.main_window import MainWindow
+
+    app = make_app()
+    print(f"# viewer benchmark  (python {sys.version.split()[0]}, pyvista {pv.__version__}, "
+          f"cpus {os.cpu_count()}, load {os.getloadavg()[0]:.2f})", flush=True)
+    try:
+        from vtkmodules.vtkRenderingOpenGL2 import vtkOpenGLRenderWindow  # noqa: F401
+    except ImportError:
+        pass
+    if not args.skip_render:
+        print("## render: frames drawn per second and snapshot latency "
+              "(real window 1280x860, MSAA off, units as spheres + edges + opaque triangles)")
+        bench_render(app, MainWindow, [int(s) for s in args.sizes.split(",")], args.seconds)
+    if not args.skip_core:
+        warm_up()
+        src = sc.load_input("sphere")
+        p = _core_params()
+        print(f"## core: signals/s on the built-in sphere, R = {p.R}, {args.signals:,} signals, "
+              f"batch {FLAT_OUT_BATCH}, seed 0; baseline = plain partial_fit loop, viewer = "
+              "worker thread flat out + window drawing")
+        base, view, fps = [], [], []
+        for k in range(args.repeats):
+            b, nb = baseline_rate(src, p, args.signals, FLAT_OUT_BATCH)
+            v, nv, f = viewer_rate(app, MainWindow, "sphere", p, args.signals)
+            base.append(b)
+            view.append(v)
+            fps.append(f)
+            print(f"  run {k + 1}: baseline {b:,.0f} signals/s ({nb} units)   with viewer "
+                  f"{v:,.0f} signals/s ({nv} units, {f:.1f} fps drawn)   ratio {v / b:.3f}",
+                  flush=True)
+        mb, mv = statistics.median(base), statistics.median(view)
+        ratios = [v / b for v, b in zip(view, base)]
+        print(f"  median: baseline {mb:,.0f} signals/s, with viewer {mv:,.0f} signals/s, "
+              f"ratio {statistics.median(ratios):.3f} (viewer cost "
+              f"{100 * (1 - statistics.median(ratios)):.1f} %)", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
