@@ -65,14 +65,15 @@ def synthetic_frame(n_target: int, serial: int, rng, params):
     return Frame(snap, run_id=1, serial=serial, signals_per_s=0.0)
 
 
-def bench_render(app, window_cls, sizes, seconds):
+def bench_render(app, window_cls, sizes, seconds, spheres=True):
     import soam_core as sc
     from soam_viewer.style import ViewSettings
 
     params = sc.preset("default")
     out = []
     for n in sizes:
-        w = window_cls("torus", autoplay=False, settings=ViewSettings(max_fps=1000.0))
+        w = window_cls("torus", autoplay=False,
+                       settings=ViewSettings(max_fps=1000.0, points_as_spheres=spheres))
         w.resize(1280, 860)
         w.show()
         t_end = time.perf_counter() + 30
@@ -191,6 +192,8 @@ def main(argv=None):
     ap.add_argument("--signals", type=int, default=400_000, help="signals per core run")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-render", action="store_true")
+    ap.add_argument("--square-points", action="store_true",
+                    help="draw units as square points instead of sphere impostors")
     ap.add_argument("--skip-core", action="store_true")
     args = ap.parse_args(argv)
 
@@ -211,9 +214,11 @@ def main(argv=None):
     except ImportError:
         pass
     if not args.skip_render:
+        kind = "square points" if args.square_points else "spheres"
         print("## render: frames drawn per second and snapshot latency "
-              "(real window 1280x860, MSAA off, units as spheres + edges + opaque triangles)")
-        bench_render(app, MainWindow, [int(s) for s in args.sizes.split(",")], args.seconds)
+              f"(real window 1280x860, MSAA off, units as {kind} + edges + opaque triangles)")
+        bench_render(app, MainWindow, [int(s) for s in args.sizes.split(",")], args.seconds,
+                     spheres=not args.square_points)
     if not args.skip_core:
         warm_up()
         src = sc.load_input("sphere")

@@ -67,6 +67,9 @@ class SceneView(QtWidgets.QWidget):
         lay.addWidget(self.plotter)
         self.plotter.theme.allow_empty_mesh = True
         self.plotter.set_background(BACKGROUND, top=BACKGROUND_TOP)
+        # one headlight instead of pyvista's 5-light kit: ~1/3 less per frame on software GL
+        self.plotter.remove_all_lights()
+        self.plotter.add_light(pv.Light(light_type="headlight"))
         self.recorder = None  # export.MovieRecorder while recording
         self.projection: P.Projection | None = None
         self.source = None
