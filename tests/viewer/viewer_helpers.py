@@ -6,6 +6,8 @@ def frame_of(w):
 
 
 def wait_result(qtbot, w, timeout=60000):
-    qtbot.waitUntil(lambda: w.controller.result is not None, timeout=timeout)
+    """Wait until the run ended and the GUI has handled it (banner shown)."""
+    qtbot.waitUntil(lambda: w.controller.result is not None and w.banner.isVisible(),
+                    timeout=timeout)
     return w.controller.result
 
