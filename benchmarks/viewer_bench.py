@@ -158,10 +158,12 @@ def baseline_rate(source, params, signals, batch, seed=0):
     return done / dt, m.n_units_
 
 
-def viewer_rate(app, window_cls, spec, params, signals):
+def viewer_rate(app, window_cls, spec, params, signals, duty=0.5):
     from soam_viewer.controller import MAX_SPEED
+    from soam_viewer.style import ViewSettings
 
-    w = window_cls(spec, params=params, speed=MAX_SPEED, budget=signals, autoplay=False)
+    w = window_cls(spec, params=params, speed=MAX_SPEED, budget=signals, autoplay=False,
+                   settings=ViewSettings(max_render_duty=duty))
     w.resize(1280, 860)
     w.show()
     while w.controller.loading or w.controller.worker is None:
@@ -170,11 +172,14 @@ def viewer_rate(app, window_cls, spec, params, signals):
     for _ in range(20):
         app.processEvents()
         time.sleep(0.01)
+    from qtpy import QtCore
+
+    loop = QtCore.QEventLoop()  # the real event loop (no polling that would hold the GIL)
+    w.controller.run_finished.connect(lambda r: loop.quit())
+    w.controller.run_failed.connect(lambda *a: loop.quit())
     t0 = time.perf_counter()
     w.controller.play()
-    while w.controller.result is None and w.controller.worker.isRunning():
-        app.processEvents()
-        time.sleep(0.002)
+    loop.exec_()
     worker = w.controller.worker
     # the end-of-run check (finish(): link types, orientation, topology) is not streaming
     dt = time.perf_counter() - t0 - worker.finish_seconds
@@ -192,6 +197,8 @@ def main(argv=None):
     ap.add_argument("--signals", type=int, default=400_000, help="signals per core run")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-render", action="store_true")
+    ap.add_argument("--duty", type=float, default=0.5,
+                    help="ViewSettings.max_render_duty while the core runs flat out")
     ap.add_argument("--square-points", action="store_true",
                     help="draw units as square points instead of sphere impostors")
     ap.add_argument("--skip-core", action="store_true")
@@ -224,12 +231,12 @@ def main(argv=None):
         src = sc.load_input("sphere")
         p = _core_params()
         print(f"## core: signals/s on the built-in sphere, R = {p.R}, {args.signals:,} signals, "
-              f"batch {FLAT_OUT_BATCH}, seed 0; baseline = plain partial_fit loop, viewer = "
+              f"batch {FLAT_OUT_BATCH}, seed 0, GUI render duty <= {args.duty}; baseline = plain partial_fit loop, viewer = "
               "worker thread flat out + window drawing")
         base, view, fps = [], [], []
         for k in range(args.repeats):
             b, nb = baseline_rate(src, p, args.signals, FLAT_OUT_BATCH)
-            v, nv, f = viewer_rate(app, MainWindow, "sphere", p, args.signals)
+            v, nv, f = viewer_rate(app, MainWindow, "sphere", p, args.signals, args.duty)
             base.append(b)
             view.append(v)
             fps.append(f)
