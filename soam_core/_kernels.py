@@ -52,7 +52,8 @@ F_ALPHA_R = 11
 F_CELL = 12
 F_LFS = 13
 F_LOCAL = 14  # factor of the local sample spacing that bounds r from below
-N_FP = 15
+F_NCOS = 15  # min cosine between a signal's and a competing unit's normal (-1 = off)
+N_FP = 16
 
 # --- integer parameter layout --------------------------------------------------
 I_DIM = 0
@@ -68,8 +69,7 @@ I_BRUTE = 9
 I_STOP = 10  # stop the batch when converged (and held)
 I_ADAPT_CONN = 11  # CONNECTED winners habituate r too ([JS] ADAPT_CONNECTED)
 I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_DISK)
-I_NORMALS = 13  # signals compete only among units on their side of the surface
-N_IP = 14
+N_IP = 13
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -185,14 +185,21 @@ def _sqdist(x, pos, u):
 
 
 @njit(cache=True, nogil=True)
-def _compatible(u, nx, unrm, use_nrm):
-    # a signal competes only among units whose normal does not oppose its own
-    if use_nrm == 0:
+def _compatible(u, nx, unrm, min_cos):
+    # a signal competes only among units whose normal is within the angle
+    # arccos(min_cos) of its own (units or signals without a normal: always)
+    if min_cos <= -1.0:
         return True
     s = 0.0
+    a = 0.0
+    b = 0.0
     for i in range(nx.shape[0]):
         s += nx[i] * unrm[u, i]
-    return s >= 0.0
+        a += nx[i] * nx[i]
+        b += unrm[u, i] * unrm[u, i]
+    if a == 0.0 or b == 0.0:
+        return True
+    return s >= min_cos * np.sqrt(a * b)
 
 
 @njit(cache=True, nogil=True)
@@ -210,8 +217,8 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
               cell, qcell, off, nx, unrm, use_nrm):
     """The ``k`` nearest live units of ``x`` (squared distances, ascending).
 
-    With ``use_nrm``, only units whose normal ``unrm[u]`` has a non-negative
-    dot product with the signal's normal ``nx`` compete.
+    With ``use_nrm`` > -1, only units whose normal ``unrm[u]`` makes an angle
+    of cosine at least ``use_nrm`` with the signal's normal ``nx`` compete.
     """
     d = x.shape[0]
     if brute != 0 or nalive <= 16:
@@ -258,7 +265,15 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
                 i += 1
             if i == d:
                 break
-        lim = r * h
+        # every unvisited unit lies outside the block of cells [q - r, q + r]
+        lim = np.inf
+        for i in range(d):
+            lo = x[i] - (qcell[i] - r) * h
+            hi = (qcell[i] + r + 1) * h - x[i]
+            if lo < lim:
+                lim = lo
+            if hi < lim:
+                lim = hi
         if best_i[k - 1] >= 0 and best_d[k - 1] <= lim * lim:
             return
         r += 1
@@ -523,7 +538,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     S : (B,) float64
         Local sample spacing at each signal (used when ``fp[F_LOCAL] > 0``).
     NX : (B, d) float64
-        Surface normal at each signal (used when ``ip[I_NORMALS]``; rows of
+        Surface normal at each signal (used when ``fp[F_NCOS] > -1``; rows of
         zeros compete with every unit).
     unrm : (C, d) float64
         Each unit's normal: a running mean of the normals of its signals.
@@ -564,7 +579,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     stop_conv = ip[I_STOP]
     adapt_conn = ip[I_ADAPT_CONN]
     adapt_half = ip[I_ADAPT_HALF]
-    use_nrm = ip[I_NORMALS]
+    use_nrm = fp[F_NCOS]
 
     kq = 3 if (face != 0 and dim == 2) else 2
     best_i = np.full(3, -1, dtype=np.int64)
@@ -586,7 +601,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                   best_i, best_d, kq, cell, qcell, off, nx, unrm, use_nrm)
         if best_i[kq - 1] < 0:  # too few units on this side yet: everyone competes
             nearest_k(x, pos, alive, cnt[C_HIWATER], cnt[C_NALIVE], h, head, nxt, brute,
-                      best_i, best_d, kq, cell, qcell, off, nx, unrm, 0)
+                      best_i, best_d, kq, cell, qcell, off, nx, unrm, -1.0)
         b = best_i[0]
         s = best_i[1]
         t = best_i[2] if kq == 3 else -1
@@ -710,7 +725,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                         pos[j, i] += g * (x[i] - pos[j, i])
                     _grid_move(j, pos, h, head, nxt, prv, bucket, cell)
         last_win[b] = tick
-        if use_nrm != 0:
+        if use_nrm > -1.0:
             for i in range(d):
                 unrm[b, i] += 0.2 * (nx[i] - unrm[b, i])
 

@@ -45,6 +45,11 @@ class SOAM:
     brute_force : bool, default: False
         Search the two nearest units by a linear scan instead of the grid
         (for benchmarks and cross-checks only).
+    frame : (scale, offset) or None
+        The signals are already in working coordinates, obtained from the
+        original ones as ``(original - offset) * scale`` (what a
+        :class:`~soam_core.sources.Source` gives); snapshots map back with it.
+        Overrides ``scale_to``.
 
     Attributes
     ----------
@@ -57,7 +62,8 @@ class SOAM:
 
     def __init__(self, params: SOAMParams | None = None, *, random_state=None,
                  scale_to: float | None = 256.0, capacity: int = 1024,
-                 brute_force: bool = False):
+                 brute_force: bool = False, frame=None):
+        self.frame = frame
         self.params = params
         self.random_state = random_state
         self.scale_to = scale_to
@@ -68,7 +74,7 @@ class SOAM:
     def get_params(self, deep: bool = True) -> dict:
         return {"params": self.params, "random_state": self.random_state,
                 "scale_to": self.scale_to, "capacity": self.capacity,
-                "brute_force": self.brute_force}
+                "brute_force": self.brute_force, "frame": self.frame}
 
     def set_params(self, **kw) -> "SOAM":
         """Change constructor arguments; a new ``params`` applies from the next signal."""
@@ -151,7 +157,10 @@ class SOAM:
             if len(X) < 2:
                 raise ValueError("need at least 2 points to start a network")
             self.n_features_in_ = X.shape[1]
-            if self.scale_to is None:
+            if self.frame is not None:
+                self.scale_ = float(self.frame[0])
+                self.offset_ = np.asarray(self.frame[1], dtype=np.float64)
+            elif self.scale_to is None:
                 self.scale_, self.offset_ = 1.0, np.zeros(X.shape[1])
             else:
                 lo, hi = X.min(axis=0), X.max(axis=0)
@@ -163,7 +172,7 @@ class SOAM:
         return X
 
     def _to_working(self, X: np.ndarray) -> np.ndarray:
-        if self.scale_ == 1.0 and not self.offset_.any():
+        if self.frame is not None or (self.scale_ == 1.0 and not self.offset_.any()):
             return np.ascontiguousarray(X)
         return np.ascontiguousarray((X - self.offset_) * self.scale_)
 
@@ -239,9 +248,11 @@ class SOAM:
         p = self._p
         if not force and self._cell is not None and 0.8 * self._cell_n <= n <= 1.25 * self._cell_n:
             return
-        h = self._mean_edge_length()
+        # cells about twice the mean edge: the two nearest units of a signal
+        # are then nearly always within the 3^d block around its cell
+        h = 2.0 * self._mean_edge_length()
         if not h > 0:
-            h = p.R / 2
+            h = p.R
         h = float(np.clip(h, 0.25, 4 * p.R))
         if not force and self._cell is not None and 0.75 < h / self._cell < 1.33:
             self._cell_n = n
@@ -269,6 +280,7 @@ class SOAM:
         fp[K.F_CELL] = self._cell
         fp[K.F_LFS] = p.lfs_factor
         fp[K.F_LOCAL] = p.r_min_local
+        fp[K.F_NCOS] = p.normal_min_cos
         ip = np.zeros(K.N_IP, dtype=np.int64)
         ip[K.I_DIM] = p.dim
         ip[K.I_TAGE] = p.T_age
@@ -282,7 +294,7 @@ class SOAM:
         ip[K.I_BRUTE] = int(self.brute_force)
         ip[K.I_ADAPT_CONN] = int(p.adapt_connected)
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
-        ip[K.I_NORMALS] = int(p.normal_witness)
+
         return fp, ip
 
     @property
@@ -299,7 +311,7 @@ class SOAM:
                 raise ValueError(f"derived r_min {self.r_min_:.3g} is not below R = {self._p.R}")
             self._allocate(X.shape[1], max(16, int(self.capacity)))
             st = self._st
-            self._cell = self._p.R / 2
+            self._cell = self._p.R
             self._cell_n = 2
             for i in range(2):
                 K.add_unit(X[i], self._p.R, st["pos"], st["firing"], st["thr"], st["state"],

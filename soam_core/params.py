@@ -101,10 +101,11 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
-    normal_witness: bool = _choice(False, (False, True),
-                                   "Mesh inputs: a signal competes only among units whose "
-                                   "normal (mean of their signals' normals) does not oppose "
-                                   "its own, so the two sides of a thin part never connect.")
+    normal_min_cos: float = _num(-0.5, -1.0, 1.0, "c_n",
+                                 "Mesh inputs: a signal competes only among units whose normal "
+                                 "(running mean of their signals' normals) makes an angle of "
+                                 "cosine ≥ c_n with its own, so the two sides of a thin part "
+                                 "do not connect (-1 = off, every unit competes).")
     face_completion: bool = _choice(False, (False, True),
                                     "Close a triangle whose third edge is missing when a "
                                     "signal witnesses it (lab code option).")
@@ -206,10 +207,11 @@ class SOAMParams:
 PRESETS: dict[str, SOAMParams] = {
     "default": SOAMParams(),
     # [P09] §V.C exactly: one parameter set for all the paper's experiments.
-    "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002),
+    "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
+                        normal_min_cos=-1.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
-                        face_completion=True, threshold_recovery="disk"),
+                        face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0),
 }
 
 

@@ -29,7 +29,8 @@ def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
                brute_force: bool = False, capacity: int = 1024) -> SOAM:
     """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked)."""
     p = params or SOAMParams()
-    m = SOAM(p, random_state=seed, scale_to=None, brute_force=brute_force, capacity=capacity)
+    m = SOAM(p, random_state=seed, brute_force=brute_force, capacity=capacity,
+             frame=(source.scale, np.asarray(source.offset, dtype=np.float64)))
     if p.r_min_spacing > 0 and source.spacing:
         m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
     return m

@@ -1,0 +1,98 @@
+"""End-to-end reconstructions with the default parameters (fixed seeds).
+
+Each checks the paper's criterion against the input's own values: all units
+stable, and the same Euler characteristic and orientability (per component).
+"""
+
+import numpy as np
+import pytest
+
+from soam_core import UnitState, load_input, run
+from soam_core.params import preset
+
+MESHES = ["torus", "eight", "spot", "kitten", "genus3", "fertility", "bunny", "botijo", "boot"]
+
+
+def _check_homeomorphic(result, source):
+    rep = result.report()
+    assert rep["converged"], rep["diagnosis"]
+    assert result.verified
+    assert np.all(result.snapshot.states == UnitState.PATCH)
+    ref = source.reference
+    assert rep["euler"] == ref.euler
+    assert rep["orientable"] == ref.orientable
+    assert rep["components"] == ref.n_components
+    assert rep["homeomorphic"] is True
+    t = result.topology
+    # a closed triangulated surface: E = 3(V - χ), F = 2(V - χ)
+    assert t.edges == 3 * (t.vertices - t.euler)
+    assert t.faces == 2 * (t.vertices - t.euler)
+
+
+@pytest.mark.parametrize("shape", ["sphere", "torus", "klein4d"])
+def test_builtin_surfaces(shape):
+    src = load_input(shape)
+    r = run(src, preset("default").replace(dim=2), seed=1, max_signals=3_000_000)
+    _check_homeomorphic(r, src)
+    if shape == "klein4d":
+        assert r.report()["orientable"] is False and r.report()["euler"] == 0
+
+
+@pytest.mark.parametrize("shape", ["helix", "knot"])
+def test_curves_close_with_degree_two(shape):
+    src = load_input(shape)
+    r = run(src, preset("default").replace(dim=1), seed=1, max_signals=2_000_000)
+    rep = r.report()
+    assert rep["converged"] and rep["homeomorphic"]
+    assert rep["components"] == 1 and rep["euler"] == 0
+    deg = np.bincount(r.snapshot.edges.ravel(), minlength=r.snapshot.n_units)
+    assert np.all(deg == 2)
+
+
+def test_helix_as_a_surface_is_not_a_curve():
+    # [P09] Fig. 1: told k = 2, the same sample is treated as a surface
+    src = load_input("helix")
+    r = run(src, preset("default").replace(dim=2), seed=1, max_signals=200_000)
+    assert r.snapshot.triangles.shape[0] > 0 or not r.converged
+
+
+def test_klein_bottle_in_r3_does_not_converge():
+    src = load_input("klein3d")
+    r = run(src, preset("default"), seed=1, max_signals=1_500_000)
+    rep = r.report()
+    assert not rep["converged"]
+    d = rep["diagnosis"]
+    assert d["symptom"] == "b"
+    # singular units sit on the self-intersection: the figure-8 immersion crosses
+    # itself where the tube's profile passes through its centre circle, i.e. close
+    # to the circle of radius a = 2 (in the parametrisation's units) round the z axis
+    snap = r.snapshot
+    sing = snap.original_positions()[snap.states == UnitState.SINGULAR]
+    assert len(sing) >= 3
+    radial = np.hypot(sing[:, 0], sing[:, 1])
+    assert np.median(np.abs(radial - 2.0)) < 0.35 and np.median(np.abs(sing[:, 2])) < 0.35
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mesh", MESHES)
+def test_sample_meshes(mesh, data_dir):
+    src = load_input(str(data_dir / f"{mesh}.ply"))
+    r = run(src, preset("default"), seed=1, max_signals=20_000_000)
+    _check_homeomorphic(r, src)
+
+
+def test_sparse_and_dense_samples_of_one_surface(data_dir):
+    """The defaults hold across sample densities: 3,000 of kitten's 40,000 vertices."""
+    import trimesh
+
+    from soam_core.sources import MeshSource
+
+    full = load_input(str(data_dir / "kitten.ply"))
+    mesh = trimesh.load(data_dir / "kitten.ply")
+    idx = np.random.default_rng(0).choice(len(mesh.vertices), 3000, replace=False)
+    from soam_core.sources import PointSetSource
+
+    sparse = PointSetSource(mesh.vertices[idx], name="kitten-3000", reference=full.reference)
+    for src in (sparse, full):
+        r = run(src, preset("default"), seed=1, max_signals=10_000_000)
+        _check_homeomorphic(r, src)
