@@ -25,6 +25,7 @@ import numpy as np
 
 from .model import SOAM
 from .params import SOAMParams
+from .runner import feed
 from .snapshot import Snapshot
 from .sources import Source
 
@@ -102,8 +103,7 @@ def run_stream(model: SOAM, source: Source, *, seed=0, batch: int = 2000,
             finished = True
         else:
             n = batch if max_signals is None else min(batch, max_signals - done)
-            X, L = source.sample(n, rng)
-            model.partial_fit(X, lfs=L, stop_on_convergence=stop_on_convergence)
+            feed(model, source, n, rng, stop_on_convergence=stop_on_convergence)
             finished = bool((stop_on_convergence and model.converged_) or
                             (max_signals is not None and fed() >= max_signals))
         now = time.perf_counter()
