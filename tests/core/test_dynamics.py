@@ -54,7 +54,7 @@ def test_grid_search_matches_brute_force(rng):
                 bd = np.full(3, np.inf)
                 K.nearest_k(x, pos, alive, 3000, int(alive.sum()), h, head, nxt, brute, bi, bd,
                             3, np.zeros(4, np.int64), np.zeros(4, np.int64), np.zeros(4, np.int64),
-                            np.zeros(4), np.zeros((3000, 4)), 0)
+                            np.zeros(4), np.zeros((3000, 4)), -1.0)
                 out.append(bi.copy())
             assert (out[0] == out[1]).all()
 
