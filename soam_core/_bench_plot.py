@@ -9,21 +9,12 @@ from __future__ import annotations
 import numpy as np
 
 from .export import atomic_open
-from .states import STATE_NAMES, UnitState
+from .states import STATE_NAMES, STATE_RGB, UnitState
 
 __all__ = ["STATE_COLOURS", "write_units_chart"]
 
-#: The lab GUI's state colours ([JS] ``SOAMStateColorCodes``; spec §5.4), as RGB 0–255.
-STATE_COLOURS: dict[UnitState, tuple[int, int, int]] = {
-    UnitState.ACTIVE: (0, 255, 255),        # cyan
-    UnitState.HABITUATED: (0, 255, 0),      # green
-    UnitState.CONNECTED: (255, 255, 0),     # yellow
-    UnitState.HALF_DISK: (255, 0, 255),     # magenta
-    UnitState.DISK: (255, 0, 0),            # red
-    UnitState.BOUNDARY: (159, 0, 159),      # purple
-    UnitState.PATCH: (191, 0, 0),           # dark red
-    UnitState.SINGULAR: (0, 0, 255),        # blue
-}
+#: The lab GUI's state colours (spec §5.4), shared with the viewer.
+STATE_COLOURS = STATE_RGB
 
 
 def write_units_chart(path, history, *, title: str = "", first_convergence=None) -> None:

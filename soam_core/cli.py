@@ -32,41 +32,18 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def parse_assignment(text: str, base: SOAMParams) -> tuple[str, list]:
-    """``NAME=V1[,V2...]`` → (name, typed values), checked against SOAMParams."""
-    if "=" not in text:
-        raise ParameterError(f"--set {text!r}: expected NAME=VALUE")
-    name, _, raw = text.partition("=")
-    name = name.strip()
-    info = SOAMParams.field_info()
-    if name not in info:
-        raise ParameterError(f"--set {name}: unknown parameter (known: {', '.join(info)})")
-    md = info[name]
-    values = []
-    for v in raw.split(","):
-        v = v.strip()
-        if "choices" in md and isinstance(md["default"], bool):
-            if v.lower() not in ("true", "false", "1", "0", "yes", "no", "on", "off"):
-                raise ParameterError(f"--set {name}={v}: expected true or false")
-            values.append(v.lower() in ("true", "1", "yes", "on"))
-        elif "choices" in md:
-            values.append(v)
-        else:
-            try:
-                values.append(int(v) if md.get("integer") else float(v))
-            except ValueError:
-                raise ParameterError(f"--set {name}={v}: not a number") from None
-    return name, values
-
-
 def _build_params(args, source) -> SOAMParams:
+    from .bench import BenchUsageError, parse_sets
+
     base = SOAMParams.from_json(args.params) if args.params else preset(args.preset)
-    changes = {}
-    for s in args.set or []:
-        name, values = parse_assignment(s, base)
-        if len(values) != 1:
-            raise ParameterError(f"--set {name}: give one value for a run (sweeps: soam bench)")
-        changes[name] = values[0]
+    try:
+        combos = parse_sets(args.set, base)
+    except BenchUsageError as e:
+        raise ParameterError(str(e)) from None
+    if len(combos) != 1:
+        raise ParameterError("--set: give one value per parameter for a run "
+                             "(sweeps are for soam bench)")
+    changes = dict(combos[0])
     changes.setdefault("dim", args.dim or source.dim_hint)
     return base.replace(**changes)
 

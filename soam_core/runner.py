@@ -123,8 +123,8 @@ def diagnose(snapshot: Snapshot, history: list, link_types: np.ndarray) -> dict:
     c = snapshot.counts
     n = max(1, snapshot.n_units)
     tail = history[-max(1, len(history) // 4):]
-    def persistent(state):
-        return bool(tail) and all(h[1][state] > 0 for h in tail)
+    def persistent(state):  # present through the last quarter of a run of some length
+        return len(history) >= 4 and all(h[1][state] > 0 for h in tail)
     holes = [UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY]
     pers = {STATE_NAMES[s]: int(c[s]) for s in list(UnitState) if persistent(s)
             and s != UnitState.PATCH}

@@ -41,6 +41,21 @@ STATE_NAMES = tuple(s.name.lower() for s in UnitState)
 REGULAR_STATES = (UnitState.DISK, UnitState.HALF_DISK, UnitState.PATCH, UnitState.BOUNDARY)
 
 
+#: The state colours of the lab's GUI ([JS] ``SOAMStateColorCodes``; spec §5.4),
+#: which match the paper's Fig. 7 and Fig. 11, as RGB 0–255.  The green is
+#: darkened a little so that it reads on a white chart background.
+STATE_RGB: dict[UnitState, tuple[int, int, int]] = {
+    UnitState.ACTIVE: (0, 255, 255),        # cyan
+    UnitState.HABITUATED: (0, 200, 0),      # green
+    UnitState.CONNECTED: (255, 255, 0),     # yellow
+    UnitState.HALF_DISK: (255, 0, 255),     # magenta
+    UnitState.DISK: (255, 0, 0),            # red
+    UnitState.BOUNDARY: (159, 0, 159),      # purple
+    UnitState.PATCH: (191, 0, 0),           # dark red
+    UnitState.SINGULAR: (0, 0, 255),        # blue
+}
+
+
 def regular_mask(states: np.ndarray) -> np.ndarray:
     """Boolean mask of the regular units among ``states`` ((n,) int8)."""
     return np.isin(states, np.array(REGULAR_STATES, dtype=np.int8))

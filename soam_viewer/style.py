@@ -9,18 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from soam_core import UnitState
+from soam_core.states import STATE_RGB as _CORE_STATE_RGB
 
-#: UnitState -> (r, g, b) in 0..255, indexed by the state's integer value.
-STATE_RGB: dict[UnitState, tuple[int, int, int]] = {
-    UnitState.ACTIVE: (0, 255, 255),        # cyan
-    UnitState.HABITUATED: (0, 200, 0),      # green
-    UnitState.CONNECTED: (255, 255, 0),     # yellow
-    UnitState.HALF_DISK: (255, 0, 255),     # magenta
-    UnitState.DISK: (255, 0, 0),            # red
-    UnitState.BOUNDARY: (159, 0, 159),      # purple
-    UnitState.PATCH: (191, 0, 0),           # dark red (stable)
-    UnitState.SINGULAR: (0, 0, 255),        # blue
-}
+#: UnitState -> (r, g, b) in 0..255 (the core's palette, spec §5.4).
+STATE_RGB = _CORE_STATE_RGB
 
 #: Human labels, in state order.
 STATE_LABELS: dict[UnitState, str] = {
