@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One-step set-up and run, for a fresh machine (Debian/Ubuntu, Python >= 3.10).
-#   bash dev.sh demo   venv + core, then reconstruct the bundled Spot sample
+#   bash dev.sh demo   venv, then the viewer on the bundled torus (with a screen), or
+#                      soam run on the bundled Spot sample (without one, or SOAM_HEADLESS=1)
 #   bash dev.sh test   system packages (Xvfb, Mesa) + venv + everything, then the whole test suite
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -31,6 +32,13 @@ apt_packages() {
 
 case "${1:-}" in
     demo)
+        if [ -n "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ] && [ "${SOAM_HEADLESS:-0}" != 1 ]; then
+            # a screen: watch the bundled torus grow in the viewer
+            venv ".[viewer]"
+            echo "+ soam-viewer assets/torus.ply"
+            exec "$VENV/bin/soam-viewer" assets/torus.ply
+        fi
+        # no screen (or SOAM_HEADLESS=1): the same job on the command line
         venv "."
         echo "+ soam run assets/spot.ply --seed 1 --out spot_soam.ply --report spot_report.json"
         "$VENV/bin/soam" run assets/spot.ply --seed 1 --out spot_soam.ply --report spot_report.json
