@@ -36,8 +36,10 @@ __all__ = ["Frame", "RunWorker", "RunController", "MAX_SPEED", "SPEEDS"]
 MAX_SPEED = 0
 #: Speeds offered in the UI (signals per frame; MAX_SPEED = as fast as possible).
 SPEEDS = (100, 200, 500, 1000, 2000, 5000, 10000, MAX_SPEED)
-#: Batch used when running flat out (one partial_fit call; ~10-20 ms of kernel time).
-FLAT_OUT_BATCH = 2000
+#: Batch used when running flat out: one partial_fit call, ~30-100 ms of kernel time
+#: (the kernel releases the GIL; the Python around it competes with the GUI thread,
+#: so fewer, longer batches).  A fixed count, so a flat-out run is reproducible.
+FLAT_OUT_BATCH = 10_000
 #: After convergence, a resumed run is stopped again after this many signals if the
 #: network stays converged (e.g. Play pressed with nothing changed).
 RESUME_GRACE = 50_000
@@ -175,6 +177,14 @@ class RunWorker(QtCore.QThread):
             s, self._samples = self._samples, []
         return s
 
+    def _ready(self) -> bool:
+        """Back-pressure for the flat-out stream: take a snapshot (and so come back
+        to the command loop) once the GUI took the previous one, or at once when a
+        command waits (pause, quit, parameters, a step, details), which must never
+        wait for the GUI's next drawn frame."""
+        return bool(self._taken or self._quit or not self._playing or self._steps
+                    or self._pending is not None or self._want_details)
+
     def _publish(self, frame: Frame, sample: bool = True) -> None:
         with self._lock:
             self._latest = frame
@@ -266,7 +276,7 @@ class RunWorker(QtCore.QThread):
                                  min_interval_s=(1 / 30 if flat_out else 0.0),
                                  max_signals=budget, stop_on_convergence=stop_conv,
                                  max_overhead=0.05,
-                                 ready=(lambda: self._taken) if flat_out else None)
+                                 ready=self._ready if flat_out else None)
                 gen_key, gen_started = key, False
             t0 = time.perf_counter()
             try:
@@ -486,18 +496,20 @@ class RunController(QtCore.QObject):
                     sig.disconnect()
                 except TypeError:
                     pass
-            w.stop()
-            w.deleteLater()
+            if w.stop():
+                w.deleteLater()
+            else:  # still inside a batch: deleting a running QThread aborts the process
+                self._old_loaders.append(w)  # waited for in shutdown()
 
     def shutdown(self) -> None:
         """Stop everything (before the render window is closed)."""
         if self._loader is not None:
             self._loader.wait()
             self._loader = None
-        for ld in self._old_loaders:
+        self._stop_worker()
+        for ld in self._old_loaders:  # superseded loaders, and a worker slow to stop
             ld.wait()
         self._old_loaders = []
-        self._stop_worker()
 
     def play(self) -> None:
         if self.worker is not None:

@@ -80,7 +80,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self._drawn: Frame | None = None
         self._topology = None  # (signals, Topology) last known
         self._last_chart = 0.0
-        self._next_draw = 0.0
+        # flat-out pacing: GUI-thread CPU time and wall time at the last drawn frame
+        self._draw_mark = (0.0, 0.0)
         self._closing = False
         self.recorder: MovieRecorder | None = None
 
@@ -600,30 +601,47 @@ class MainWindow(QtWidgets.QMainWindow):
         self._update_state_label()
 
     # ================================================================== frames
+    def _flat_out(self) -> bool:
+        c = self.controller
+        return c.speed == MAX_SPEED and c.playing
+
+    def _may_draw(self, now: float) -> bool:
+        """While the core runs flat out, draw only if the GUI thread's CPU time since
+        the previous drawn frame (its render, the compositing, chart, widgets) is
+        within ``flat_out_cpu_share`` of the wall time, and at most ``flat_out_fps``."""
+        if not self._flat_out():
+            return True
+        cpu0, t0 = self._draw_mark
+        elapsed = now - t0
+        if elapsed < 1.0 / max(0.1, self.settings.flat_out_fps):
+            return False
+        share = self.settings.flat_out_cpu_share
+        return share >= 1 or time.thread_time() - cpu0 <= share * elapsed
+
     def _on_frame_tick(self):
         c = self.controller
         samples = c.drain_samples()
         if samples:
             self.chart.append(samples)
-        f = c.take_latest()
         now = time.perf_counter()
-        if now - self._last_chart > 0.15:
-            self.chart.refresh()
-            self._last_chart = now
-        if f is None or f is self._drawn or self._closing:
+        flat_out = self._flat_out()
+        # the chart is redrawn ~7 times a second; flat out, only with a drawn frame
+        # (or at least every 2 s), since its redraw counts in the GUI's CPU share
+        chart_due = now - self._last_chart > (2.0 if flat_out else 0.15)
+        f = c.take_latest() if self._may_draw(now) else None
+        if f is None or f is self._drawn or self._closing or self.scene.projection is None:
+            if chart_due:
+                self.chart.refresh()
+                self._last_chart = now
             return
-        if self.scene.projection is None or now < self._next_draw:
-            return
+        self._draw_mark = (time.thread_time(), now)
         self._drawn = f
         if f.topology is not None:
             self._topology = (f.snapshot.signals, f.topology)
         self.scene.show_frame(f)
-        if c.speed == MAX_SPEED and c.playing and self.settings.max_render_duty < 1:
-            dt = time.perf_counter() - now
-            duty = max(0.05, self.settings.max_render_duty)
-            self._next_draw = time.perf_counter() + dt * (1 - duty) / duty
-        else:
-            self._next_draw = 0.0
+        if flat_out or now - self._last_chart > 0.15:
+            self.chart.refresh()
+            self._last_chart = now
         self._update_numbers(f)
         if self.recorder is not None:
             self.status_fields["rec"].setText(f"● REC {self.recorder.frames} frames")

@@ -61,8 +61,12 @@ class ViewSettings:
     show_input: bool = False
     show_legend: bool = True
     max_fps: float = 30.0
-    #: while the core runs flat out, the GUI spends at most this fraction of its
-    #: time drawing (leaves CPU to the core on small machines / software GL)
-    max_render_duty: float = 0.5
+    #: while the core runs flat out (speed "max"), the GUI thread uses at most this
+    #: fraction of one core (drawing, compositing, chart; with LP_NUM_THREADS=0 the
+    #: software rasterizer runs in the GUI thread, so this counts it too), leaving
+    #: the CPU to the core on small machines and software GL ...
+    flat_out_cpu_share: float = 0.12
+    #: ... and draws at most this many frames a second
+    flat_out_fps: float = 20.0
     multi_samples: int = 0  # MSAA; 0 for software GL / CI, 4-8 on a real GPU
     chart_max_samples: int = 2000
