@@ -28,6 +28,7 @@ import threading
 import time
 
 os.environ.setdefault("QT_API", "pyqt5")
+os.environ.setdefault("LP_NUM_THREADS", "0")  # as soam_viewer sets it (before any GL context)
 
 import numpy as np  # noqa: E402
 
@@ -136,21 +137,41 @@ def bench_render(app, window_cls, sizes, seconds, spheres=True):
     return out
 
 
-def _core_params():
-    import soam_core as sc
-    return sc.preset("default").replace(R=8.0)
+def thread_cpu() -> dict[str, float]:
+    """CPU seconds used so far by this process's threads, grouped: gui (the main
+    thread), worker (the core's RunWorker), llvmpipe (Mesa's rasterizer threads),
+    other.  Linux only (/proc); empty elsewhere."""
+    out = {"gui": 0.0, "worker": 0.0, "llvmpipe": 0.0, "other": 0.0}
+    tick = os.sysconf("SC_CLK_TCK")
+    pid = os.getpid()
+    try:
+        tids = os.listdir("/proc/self/task")
+    except OSError:
+        return {}
+    for tid in tids:
+        try:
+            with open(f"/proc/self/task/{tid}/stat") as fh:
+                raw = fh.read()
+        except OSError:
+            continue
+        comm = raw[raw.index("(") + 1:raw.rindex(")")]
+        fields = raw[raw.rindex(")") + 2:].split()
+        cpu = (int(fields[11]) + int(fields[12])) / tick
+        key = ("gui" if int(tid) == pid else "worker" if comm.startswith("RunWorker")
+               else "llvmpipe" if comm.startswith("llvmpipe") else "other")
+        out[key] += cpu
+    return out
 
 
 def baseline_rate(source, params, signals, batch, seed=0):
-    from soam_core.runner import make_model
+    from soam_core.runner import feed, make_model
 
     m = make_model(source, params, seed=seed)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
     done = 0
-    while done < signals:
-        X, L = source.sample(min(batch, signals - done), rng)
-        m.partial_fit(X, lfs=L, stop_on_convergence=True)
+    while done < signals:  # the worker's own feeding (normals, spacing for meshes)
+        feed(m, source, min(batch, signals - done), rng, stop_on_convergence=True)
         done = m.n_signals_
         if m.converged_:
             break
@@ -158,12 +179,13 @@ def baseline_rate(source, params, signals, batch, seed=0):
     return done / dt, m.n_units_
 
 
-def viewer_rate(app, window_cls, spec, params, signals, duty=0.5):
+def viewer_rate(app, window_cls, spec, params, signals, share=None):
     from soam_viewer.controller import MAX_SPEED
     from soam_viewer.style import ViewSettings
 
     w = window_cls(spec, params=params, speed=MAX_SPEED, budget=signals, autoplay=False,
-                   settings=ViewSettings(max_render_duty=duty))
+                   settings=ViewSettings() if share is None else
+                   ViewSettings(flat_out_cpu_share=share))
     w.resize(1280, 860)
     w.show()
     while w.controller.loading or w.controller.worker is None:
@@ -177,17 +199,30 @@ def viewer_rate(app, window_cls, spec, params, signals, duty=0.5):
     loop = QtCore.QEventLoop()  # the real event loop (no polling that would hold the GIL)
     w.controller.run_finished.connect(lambda r: loop.quit())
     w.controller.run_failed.connect(lambda *a: loop.quit())
+    cpu0 = thread_cpu()
     t0 = time.perf_counter()
     w.controller.play()
     loop.exec_()
+    wall = time.perf_counter() - t0
+    cpu1 = thread_cpu()
     worker = w.controller.worker
     # the end-of-run check (finish(): link types, orientation, topology) is not streaming
-    dt = time.perf_counter() - t0 - worker.finish_seconds
+    dt = wall - worker.finish_seconds
     res = w.controller.result
     frames = w.scene.frames_drawn
+    # CPU share of each thread group over the run (1.0 = one core busy all the time);
+    # the worker's includes finish(), so it is reported over the whole wall time
+    cpu = {k: (cpu1.get(k, 0.0) - cpu0.get(k, 0.0)) / wall for k in cpu1}
     w.close()
     app.processEvents()
-    return res.snapshot.signals / dt, res.snapshot.n_units, frames / dt
+    _KEEP.append(w)  # never delete a closed window mid-benchmark (see _KEEP)
+    return res.snapshot.signals / dt, res.snapshot.n_units, frames / dt, cpu
+
+
+#: Closed windows are kept alive until the process ends: deleting a QtInteractor's
+#: window while another one renders has crashed in pyvistaqt's context-destroyed
+#: slot (a dangling functools.partial) on the 3rd window of a run.
+_KEEP: list = []
 
 
 def main(argv=None):
@@ -197,11 +232,17 @@ def main(argv=None):
     ap.add_argument("--signals", type=int, default=400_000, help="signals per core run")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-render", action="store_true")
-    ap.add_argument("--duty", type=float, default=0.5,
-                    help="ViewSettings.max_render_duty while the core runs flat out")
+    ap.add_argument("--share", type=float, default=None,
+                    help="ViewSettings.flat_out_cpu_share (default: the viewer's own)")
     ap.add_argument("--square-points", action="store_true",
                     help="draw units as square points instead of sphere impostors")
     ap.add_argument("--skip-core", action="store_true")
+    ap.add_argument("--input", default="sphere",
+                    help="core input: a built-in shape (numpy sampling) or a mesh such as "
+                         "assets/torus.ply (vertex sampling: cheap indexing)")
+    ap.add_argument("--R", type=float, default=8.0, help="the core's R (network density)")
+    ap.add_argument("--baseline-batch", type=int, default=50_000,
+                    help="signals per partial_fit in the core-alone loop (50,000 = soam run)")
     args = ap.parse_args(argv)
 
     import pyvista as pv
@@ -212,6 +253,7 @@ def main(argv=None):
     from soam_viewer.app import make_app
     from soam_viewer.controller import FLAT_OUT_BATCH
     from soam_viewer.main_window import MainWindow
+    from soam_viewer.style import ViewSettings
 
     app = make_app()
     print(f"# viewer benchmark  (python {sys.version.split()[0]}, pyvista {pv.__version__}, "
@@ -228,21 +270,25 @@ def main(argv=None):
                      spheres=not args.square_points)
     if not args.skip_core:
         warm_up()
-        src = sc.load_input("sphere")
-        p = _core_params()
-        print(f"## core: signals/s on the built-in sphere, R = {p.R}, {args.signals:,} signals, "
-              f"batch {FLAT_OUT_BATCH}, seed 0, GUI render duty <= {args.duty}; baseline = plain partial_fit loop, viewer = "
-              "worker thread flat out + window drawing")
+        src = sc.load_input(args.input)
+        p = sc.preset("default").replace(R=args.R)
+        print(f"## core: signals/s on {args.input}, R = {p.R}, {args.signals:,} signals, "
+              f"seed 0, GUI CPU share <= {args.share or ViewSettings.flat_out_cpu_share}, LP_NUM_THREADS="
+              f"{os.environ.get('LP_NUM_THREADS')}; baseline = feed/partial_fit loop "
+              f"(batch {args.baseline_batch:,}), viewer = worker thread flat out (batch "
+              f"{FLAT_OUT_BATCH:,}) + window drawing; load {os.getloadavg()[0]:.2f}")
         base, view, fps = [], [], []
         for k in range(args.repeats):
-            b, nb = baseline_rate(src, p, args.signals, FLAT_OUT_BATCH)
-            v, nv, f = viewer_rate(app, MainWindow, "sphere", p, args.signals, args.duty)
+            b, nb = baseline_rate(src, p, args.signals, args.baseline_batch)
+            v, nv, f, cpu = viewer_rate(app, MainWindow, args.input, p, args.signals,
+                                        args.share)
             base.append(b)
             view.append(v)
             fps.append(f)
+            share = "  ".join(f"{k2} {v2:.2f}" for k2, v2 in cpu.items())
             print(f"  run {k + 1}: baseline {b:,.0f} signals/s ({nb} units)   with viewer "
-                  f"{v:,.0f} signals/s ({nv} units, {f:.1f} fps drawn)   ratio {v / b:.3f}",
-                  flush=True)
+                  f"{v:,.0f} signals/s ({nv} units, {f:.1f} fps drawn)   ratio {v / b:.3f}"
+                  f"   [cpu cores: {share}; load {os.getloadavg()[0]:.2f}]", flush=True)
         mb, mv = statistics.median(base), statistics.median(view)
         ratios = [v / b for v, b in zip(view, base)]
         print(f"  median: baseline {mb:,.0f} signals/s, with viewer {mv:,.0f} signals/s, "
