@@ -12,10 +12,14 @@ mailbox the worker uses; the window's own frame timer (uncapped here) pulls
 and draws them.  fps = frames drawn per second; latency = snapshot published
 -> drawn (render finished), median and 90th percentile.
 
-Part 2 (core cost): the core's signals/s on the same input, seed and batch
-size, (a) alone in a plain ``partial_fit`` loop in this process (baseline) and
+Part 2 (core cost): the core's signals/s on the same input and seed, (a) alone
+in a plain ``feed`` loop in this process (batch 50,000, as ``soam run``), and
 (b) running in the viewer's worker thread flat out with the window drawing
-every new snapshot.  Runs alternate; medians; ratio = viewer / baseline.
+under its flat-out pacing (``ViewSettings.flat_out_cpu_share``).  Runs
+alternate; medians; ratio = viewer / baseline.  Each run also prints the CPU
+each thread group used (cores: 1.0 = one core all the time): gui, worker,
+llvmpipe (0 with LP_NUM_THREADS=0), other.  Other jobs on the machine change
+the figures: check the load average printed with each run.
 """
 
 from __future__ import annotations
