@@ -208,8 +208,10 @@ def _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
         best_i[a] = -1
         best_d[a] = np.inf
     for u in range(hiwater):
-        if alive[u] and _compatible(u, nx, unrm, use_nrm):
-            _consider(u, _sqdist(x, pos, u), best_i, best_d, k)
+        if alive[u]:
+            dd = _sqdist(x, pos, u)
+            if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
+                _consider(u, dd, best_i, best_d, k)
 
 
 @njit(cache=True, nogil=True)
@@ -228,9 +230,43 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
         best_i[a] = -1
         best_d[a] = np.inf
     mask = head.shape[0] - 1
+    # phase 1: the 2^d cells around the cell corner nearest to x; they reach at
+    # least h/2 beyond x on every side, which usually holds the k nearest
     for i in range(d):
-        qcell[i] = np.int64(np.floor(x[i] / h))
-    r = 0
+        q = x[i] / h
+        c = np.int64(np.floor(q))
+        qcell[i] = c
+        off[i] = c - 1 if q - c < 0.5 else c
+    lim = np.inf
+    for i in range(d):
+        lo = x[i] - off[i] * h
+        hi = (off[i] + 2) * h - x[i]
+        if lo < lim:
+            lim = lo
+        if hi < lim:
+            lim = hi
+    for i in range(d):
+        cell[i] = off[i]
+    while True:
+        u = head[_cell_hash(cell, mask)]
+        while u >= 0:
+            dd = _sqdist(x, pos, u)
+            if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
+                _consider(u, dd, best_i, best_d, k)
+            u = nxt[u]
+        i = 0
+        while i < d:
+            cell[i] += 1
+            if cell[i] <= off[i] + 1:
+                break
+            cell[i] = off[i]
+            i += 1
+        if i == d:
+            break
+    if best_i[k - 1] >= 0 and best_d[k - 1] <= lim * lim:
+        return
+    # phase 2: rings of cells around x's own cell until nothing unvisited can be closer
+    r = 1
     while True:
         # cells of the ring |offset|_inf == r, by an odometer over [-r, r]^d
         n_cells = 1
@@ -252,8 +288,9 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
                     cell[i] = qcell[i] + off[i]
                 u = head[_cell_hash(cell, mask)]
                 while u >= 0:
-                    if _compatible(u, nx, unrm, use_nrm):
-                        _consider(u, _sqdist(x, pos, u), best_i, best_d, k)
+                    dd = _sqdist(x, pos, u)
+                    if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
+                        _consider(u, dd, best_i, best_d, k)
                     u = nxt[u]
             # advance the odometer
             i = 0

@@ -249,7 +249,8 @@ class SOAM:
         if not force and self._cell is not None and 0.8 * self._cell_n <= n <= 1.25 * self._cell_n:
             return
         # cells about twice the mean edge: the two nearest units of a signal
-        # are then nearly always within the 3^d block around its cell
+        # are then nearly always within the 2^d cells around its nearest cell
+        # corner, the search's first phase
         h = 2.0 * self._mean_edge_length()
         if not h > 0:
             h = p.R
