@@ -215,6 +215,31 @@ def _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
 
 
 @njit(cache=True, nogil=True)
+def _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm):
+    u = head[_cell_hash(cell, mask)]
+    while u >= 0:
+        dd = _sqdist(x, pos, u)
+        if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
+            _consider(u, dd, best_i, best_d, k)
+        u = nxt[u]
+
+
+@njit(cache=True, nogil=True)
+def _reach(x, lo, width, h):
+    """Distance from ``x`` to the faces of the block of cells ``lo .. lo + width - 1``:
+    every unit outside the block is at least this far."""
+    lim = np.inf
+    for i in range(x.shape[0]):
+        a = x[i] - lo[i] * h
+        b = (lo[i] + width) * h - x[i]
+        if a < lim:
+            lim = a
+        if b < lim:
+            lim = b
+    return lim
+
+
+@njit(cache=True, nogil=True)
 def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_d, k,
               cell, qcell, off, nx, unrm, use_nrm):
     """The ``k`` nearest live units of ``x`` (squared distances, ascending).
@@ -237,25 +262,11 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
         c = np.int64(np.floor(q))
         qcell[i] = c
         off[i] = c - 1 if q - c < 0.5 else c
-    lim = np.inf
-    for i in range(d):
-        lo = x[i] - off[i] * h
-        hi = (off[i] + 2) * h - x[i]
-        if lo < lim:
-            lim = lo
-        if hi < lim:
-            lim = hi
-    for i in range(d):
         cell[i] = off[i]
     while True:
-        u = head[_cell_hash(cell, mask)]
-        while u >= 0:
-            dd = _sqdist(x, pos, u)
-            if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
-                _consider(u, dd, best_i, best_d, k)
-            u = nxt[u]
+        _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm)
         i = 0
-        while i < d:
+        while i < d:  # odometer over the block
             cell[i] += 1
             if cell[i] <= off[i] + 1:
                 break
@@ -263,12 +274,13 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
             i += 1
         if i == d:
             break
+    lim = _reach(x, off, 2, h)
     if best_i[k - 1] >= 0 and best_d[k - 1] <= lim * lim:
         return
-    # phase 2: rings of cells around x's own cell until nothing unvisited can be closer
+    # phase 2: rings |offset|_inf == r around x's own cell, until nothing
+    # unvisited can be closer (cells of phase 1 may be seen again: harmless)
     r = 1
     while True:
-        # cells of the ring |offset|_inf == r, by an odometer over [-r, r]^d
         n_cells = 1
         for i in range(d):
             n_cells *= 2 * r + 1
@@ -286,15 +298,9 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
             if on_ring:
                 for i in range(d):
                     cell[i] = qcell[i] + off[i]
-                u = head[_cell_hash(cell, mask)]
-                while u >= 0:
-                    dd = _sqdist(x, pos, u)
-                    if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
-                        _consider(u, dd, best_i, best_d, k)
-                    u = nxt[u]
-            # advance the odometer
+                _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm)
             i = 0
-            while i < d:
+            while i < d:  # odometer over [-r, r]^d
                 off[i] += 1
                 if off[i] <= r:
                     break
@@ -302,15 +308,9 @@ def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_
                 i += 1
             if i == d:
                 break
-        # every unvisited unit lies outside the block of cells [q - r, q + r]
-        lim = np.inf
         for i in range(d):
-            lo = x[i] - (qcell[i] - r) * h
-            hi = (qcell[i] + r + 1) * h - x[i]
-            if lo < lim:
-                lim = lo
-            if hi < lim:
-                lim = hi
+            off[i] = qcell[i] - r
+        lim = _reach(x, off, 2 * r + 1, h)
         if best_i[k - 1] >= 0 and best_d[k - 1] <= lim * lim:
             return
         r += 1
