@@ -32,7 +32,7 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def _build_params(args, source) -> SOAMParams:
+def _build_params(args, dim_hint: int) -> SOAMParams:
     from .bench import BenchUsageError, parse_sets
 
     base = SOAMParams.from_json(args.params) if args.params else preset(args.preset)
@@ -44,7 +44,7 @@ def _build_params(args, source) -> SOAMParams:
         raise ParameterError("--set: give one value per parameter for a run "
                              "(sweeps are for soam bench)")
     changes = dict(combos[0])
-    changes.setdefault("dim", args.dim or source.dim_hint)
+    changes.setdefault("dim", args.dim or dim_hint)
     return base.replace(**changes)
 
 
@@ -82,8 +82,10 @@ class _Progress:
 def cmd_run(args) -> int:
     from .runner import run
 
-    source = load_input(args.input, sampling=args.sampling, dim=args.dim)
-    params = _build_params(args, source)
+    # the local feature size estimate is costly on big meshes: only when asked for
+    want_lfs = _build_params(args, 2).lfs_factor > 0
+    source = load_input(args.input, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+    params = _build_params(args, source.dim_hint)
     if params.dim >= source.ambient_dim:
         raise InputError(f"{args.input}: a {params.dim}-dimensional manifold does not fit in "
                          f"R^{source.ambient_dim}")
