@@ -84,8 +84,9 @@ def test_sample_meshes(mesh, data_dir):
     _check_homeomorphic(r, src)
 
 
-@pytest.mark.xfail(reason="known open problem (issue 2): a 3,000-vertex subset of kitten keeps "
-                          "holes (too few samples per edge witness region)", strict=True)
+@pytest.mark.xfail(reason="known open problem (issue 2): with 3,000 of kitten's vertices the "
+                          "default density leaves ~12 samples per unit, edges go unwitnessed "
+                          "and holes never close", strict=True)
 def test_sparse_and_dense_samples_of_one_surface(data_dir):
     """The defaults hold across sample densities: 3,000 of kitten's 40,000 vertices."""
     import trimesh
