@@ -9,7 +9,7 @@ import numpy as np
 from . import _kernels as K
 from .params import SOAMParams
 from .snapshot import Snapshot
-from .states import N_STATES, UnitState
+from .states import N_STATES
 from .topology import triangles_from_edges
 
 __all__ = ["SOAM", "NotFittedError"]
@@ -451,5 +451,3 @@ def warm_up() -> None:
         s = m.snapshot()
         analyse(s.n_units, s.edges, s.triangles, 2)
 
-
-UnitState  # re-exported name used in docs

@@ -113,11 +113,6 @@ class RunResult:
                      self.params.dim, firing=s.firing, thresholds=s.thresholds)
 
 
-def _fresh_ok(link_types: np.ndarray, dim: int) -> np.ndarray:
-    """Units whose link, computed now, is a disk's (a closed manifold's neighbourhood)."""
-    return link_types == K.LINK_SPHERE
-
-
 def diagnose(snapshot: Snapshot, history: list, link_types: np.ndarray) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
     c = snapshot.counts
@@ -168,7 +163,7 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     """Re-check every unit from scratch and compute the result's topology."""
     snap = model.snapshot()
     lt = model.link_types_()
-    fresh = _fresh_ok(lt, params.dim)
+    fresh = lt == K.LINK_SPHERE  # the link, computed now, is a disk's
     stable = np.isin(snap.states, [UnitState.PATCH] +
                      ([UnitState.BOUNDARY] if params.boundary_stable else []))
     if params.boundary_stable:

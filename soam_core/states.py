@@ -56,19 +56,6 @@ STATE_RGB: dict[UnitState, tuple[int, int, int]] = {
 }
 
 
-def regular_mask(states: np.ndarray) -> np.ndarray:
-    """Boolean mask of the regular units among ``states`` ((n,) int8)."""
-    return np.isin(states, np.array(REGULAR_STATES, dtype=np.int8))
-
-
-def stable_mask(states: np.ndarray, boundary_stable: bool = False) -> np.ndarray:
-    """Boolean mask of the stable units (PATCH, and BOUNDARY if asked)."""
-    m = states == UnitState.PATCH
-    if boundary_stable:
-        m |= states == UnitState.BOUNDARY
-    return m
-
-
 def count_states(states: np.ndarray) -> np.ndarray:
     """(8,) int64 count of units per state."""
     return np.bincount(np.asarray(states, dtype=np.int64), minlength=N_STATES)[:N_STATES]
