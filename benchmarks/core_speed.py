@@ -26,7 +26,7 @@ from soam_core import load_input
 from soam_core.params import preset
 from soam_core.runner import feed, make_model
 
-SIZES = {500: 20.0, 2000: 10.0, 10000: 4.5}  # target units -> R giving about that many
+SIZES = {500: 20.0, 2000: 14.0, 10000: 4.5}  # target units -> R giving about that many
 
 
 def grown(R: float, seed: int = 0):

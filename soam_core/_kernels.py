@@ -214,7 +214,7 @@ def _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
                 _consider(u, dd, best_i, best_d, k)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm):
     u = head[_cell_hash(cell, mask)]
     while u >= 0:
@@ -224,7 +224,7 @@ def _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_n
         u = nxt[u]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _reach(x, lo, width, h):
     """Distance from ``x`` to the faces of the block of cells ``lo .. lo + width - 1``:
     every unit outside the block is at least this far."""
