@@ -17,7 +17,7 @@ import sys
 import time
 
 from .export import ExportError, atomic_write_text
-from .io import InputError, load_input
+from .io import InputError, check_dim, load_input
 from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 from .states import STATE_NAMES
@@ -86,9 +86,7 @@ def cmd_run(args) -> int:
     want_lfs = _build_params(args, 2).lfs_factor > 0
     source = load_input(args.input, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
     params = _build_params(args, source.dim_hint)
-    if params.dim >= source.ambient_dim:
-        raise InputError(f"{args.input}: a {params.dim}-dimensional manifold does not fit in "
-                         f"R^{source.ambient_dim}")
+    check_dim(source, params.dim, args.input)
     progress = _Progress()
     try:
         result = run(source, params, seed=args.seed, max_signals=args.max_signals,

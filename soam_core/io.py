@@ -16,7 +16,7 @@ import numpy as np
 from .sources import SHAPES, MeshSource, PointSetSource, Source, make_shape
 
 __all__ = ["InputError", "load_input", "MESH_EXTENSIONS", "CLOUD_EXTENSIONS",
-           "INPUT_EXTENSIONS", "read_points_text"]
+           "INPUT_EXTENSIONS", "read_points_text", "check_dim"]
 
 MESH_EXTENSIONS = (".ply", ".obj", ".off", ".stl")
 CLOUD_EXTENSIONS = (".xyz", ".txt", ".csv", ".npy")
@@ -143,7 +143,7 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
     name = str(spec)
     if name in SHAPES and not os.path.exists(name):
         src = make_shape(name)
-        _check_dim(src, dim, name)
+        check_dim(src, dim, name)
         return src
     path = Path(name)
     if not path.exists():
@@ -194,11 +194,12 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
         if sampling == "surface":
             raise InputError(f"{name}: surface sampling needs a mesh with faces")
         src = PointSetSource(P, name=stem, dim_hint=dim or 2)
-    _check_dim(src, dim, name)
+    check_dim(src, dim, name)
     return src
 
 
-def _check_dim(src: Source, dim: int | None, name: str) -> None:
+def check_dim(src: Source, dim: int | None, name: str) -> None:
+    """InputError unless a ``dim``-manifold fits in the source's space."""
     if dim is not None and dim >= src.ambient_dim:
         raise InputError(f"{name}: a {dim}-dimensional manifold does not fit in "
                          f"R^{src.ambient_dim}; the dimension must be below the space's")

@@ -113,7 +113,7 @@ class RunResult:
                      self.params.dim, firing=s.firing, thresholds=s.thresholds)
 
 
-def diagnose(snapshot: Snapshot, history: list, link_types: np.ndarray) -> dict:
+def diagnose(snapshot: Snapshot, history: list) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
     c = snapshot.counts
     n = max(1, snapshot.n_units)
@@ -181,7 +181,7 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
                     first_convergence=model.first_convergence_, seconds=seconds,
                     r_min_used=model.r_min_, history=history)
     if not converged:
-        res.diagnosis = diagnose(snap, history, lt)
+        res.diagnosis = diagnose(snap, history)
     return res
 
 

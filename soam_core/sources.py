@@ -88,14 +88,10 @@ class Source:
                 "scale": self.scale, "offset": np.asarray(self.offset).tolist()}
 
 
-def median_spacing(points: np.ndarray, max_points: int = 50000, seed: int = 0) -> float:
-    """Median nearest-other-point distance (ignoring exact duplicates)."""
-    P = points
-    if len(P) > max_points:
-        P = P[np.random.default_rng(seed).choice(len(P), max_points, replace=False)]
-    tree = cKDTree(points)
-    d, _ = tree.query(P, k=min(4, len(points)))
-    d = np.where(d > 0, d, np.inf)[:, 1:].min(axis=1)
+def _median_nn(dist: np.ndarray) -> float:
+    """Median nearest-other-point distance from k-NN distances (first column is
+    the point itself), ignoring exact duplicates."""
+    d = np.where(dist > 0, dist, np.inf)[:, 1:4].min(axis=1)
     d = d[np.isfinite(d)]
     return float(np.median(d)) if len(d) else 0.0
 
@@ -117,17 +113,17 @@ class PointSetSource(Source):
             self.scale, self.offset = 1.0, np.zeros(P.shape[1])
         self.points = np.ascontiguousarray((P - self.offset) * self.scale)
         self.n_points = len(P)
-        self.spacing = median_spacing(self.points)
         self.lfs = None if lfs is None else np.asarray(lfs, dtype=np.float64) * self.scale
+        # one k-NN query gives both the median spacing and the local spacing
         k = min(7, self.n_points)
         d, _ = cKDTree(self.points).query(self.points, k=k, workers=-1)
+        self.spacing = _median_nn(d)
         #: per point: radius of the ball holding its 6 nearest other samples
         self.local_spacing = np.ascontiguousarray(d[:, k - 1])
 
     def sample(self, n, rng):
-        idx = rng.integers(0, self.n_points, size=n)
-        L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
-        return self.points[idx], L
+        X, L, _, _ = self.sample_full(n, rng)
+        return X, L
 
     normals: np.ndarray | None = None
 

@@ -28,7 +28,7 @@ from .export import MovieRecorder, save_network_file, write_png, write_qimage
 from .panels.inspector import InspectorPanel
 from .panels.params_panel import ParamsPanel
 from .panels.stats_panel import StatsPanel
-from .scene import SceneView
+from .scene import SceneView, accept_local_file_drag, take_dropped_file
 from .style import ViewSettings
 
 __all__ = ["MainWindow", "SHORTCUTS"]
@@ -494,15 +494,12 @@ class MainWindow(QtWidgets.QMainWindow):
             self.open_input(path)
 
     def dragEnterEvent(self, ev):  # noqa: N802
-        if any(u.isLocalFile() for u in ev.mimeData().urls()):
-            ev.acceptProposedAction()
+        accept_local_file_drag(ev)
 
     def dropEvent(self, ev):  # noqa: N802
-        for u in ev.mimeData().urls():
-            if u.isLocalFile():
-                self.open_input(u.toLocalFile())
-                ev.acceptProposedAction()
-                return
+        path = take_dropped_file(ev)
+        if path:
+            self.open_input(path)
 
     # ================================================================== run control
     def toggle_play(self, checked=False):

@@ -28,6 +28,21 @@ __all__ = ["SceneView"]
 vtkMapper.SetResolveCoincidentTopologyToPolygonOffset()
 
 
+def accept_local_file_drag(event) -> None:
+    """Accept a drag that carries at least one local file."""
+    if any(u.isLocalFile() for u in event.mimeData().urls()):
+        event.acceptProposedAction()
+
+
+def take_dropped_file(event) -> str | None:
+    """The first local file of a drop (accepting the drop), or None."""
+    for u in event.mimeData().urls():
+        if u.isLocalFile():
+            event.acceptProposedAction()
+            return u.toLocalFile()
+    return None
+
+
 class _Interactor(QtInteractor):
     """QtInteractor whose drag-and-drop loads the file as the SOAM's input
     (pyvista's own drop handler would add it as a raw extra mesh)."""
@@ -35,15 +50,12 @@ class _Interactor(QtInteractor):
     file_dropped = QtCore.Signal(str)
 
     def dragEnterEvent(self, event):  # noqa: N802
-        if any(u.isLocalFile() for u in event.mimeData().urls()):
-            event.acceptProposedAction()
+        accept_local_file_drag(event)
 
     def dropEvent(self, event):  # noqa: N802
-        for u in event.mimeData().urls():
-            if u.isLocalFile():
-                self.file_dropped.emit(u.toLocalFile())
-                event.acceptProposedAction()
-                return
+        path = take_dropped_file(event)
+        if path:
+            self.file_dropped.emit(path)
 
 
 class SceneView(QtWidgets.QWidget):
