@@ -91,23 +91,45 @@ STATUS_NEED_DEGREE = 3
 
 
 # =============================================================================== grid
+# A note on speed: every call of a compiled helper that takes arrays, inlined
+# or not, costs an atomic reference-count increment and decrement per array
+# argument (numba's NRT).  In the per-signal paths that add up to more than
+# the arithmetic, so the hot loops below (bucket walks, grid moves, aging)
+# are written out in place and the helpers they use take scalars only.
+HASH_SEED = 1469598103934665603 & 0x7FFFFFFFFFFFFFFF
+HASH_PRIME = 1099511628211
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _hash_step(hv, c):
+    # FNV-style: fold one cell coordinate into the running hash ``hv``
+    return (hv ^ (c & 0xFFFFFFFF)) * np.int64(HASH_PRIME)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _hash_end(hv, mask):
+    hv = hv ^ (hv >> 29)
+    return hv & mask
+
+
 @njit(cache=True, nogil=True)
 def _cell_hash(cell, mask):
-    h = np.int64(1469598103934665603 & 0x7FFFFFFFFFFFFFFF)
+    hv = np.int64(HASH_SEED)
     for i in range(cell.shape[0]):
-        h = (h ^ (cell[i] & 0xFFFFFFFF)) * np.int64(1099511628211)
-    h = h ^ (h >> 29)
-    return h & mask
+        hv = _hash_step(hv, cell[i])
+    return _hash_end(hv, mask)
 
 
-@njit(cache=True, nogil=True)
-def _bucket_of(p, h, mask, cell):
-    for i in range(p.shape[0]):
-        cell[i] = np.int64(np.floor(p[i] / h))
-    return _cell_hash(cell, mask)
+@njit(cache=True, nogil=True, inline="always")
+def _bucket_of(P, u, h, mask):
+    # bucket of the point P[u]
+    hv = np.int64(HASH_SEED)
+    for i in range(P.shape[1]):
+        hv = _hash_step(hv, np.int64(np.floor(P[u, i] / h)))
+    return _hash_end(hv, mask)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _grid_link(u, bk, head, nxt, prv, bucket):
     bucket[u] = bk
     first = head[bk]
@@ -118,7 +140,7 @@ def _grid_link(u, bk, head, nxt, prv, bucket):
     head[bk] = u
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _grid_unlink(u, head, nxt, prv, bucket):
     bk = bucket[u]
     a = prv[u]
@@ -135,15 +157,6 @@ def _grid_unlink(u, head, nxt, prv, bucket):
 
 
 @njit(cache=True, nogil=True)
-def _grid_move(u, pos, h, head, nxt, prv, bucket, cell):
-    mask = head.shape[0] - 1
-    bk = _bucket_of(pos[u], h, mask, cell)
-    if bk != bucket[u]:
-        _grid_unlink(u, head, nxt, prv, bucket)
-        _grid_link(u, bk, head, nxt, prv, bucket)
-
-
-@njit(cache=True, nogil=True)
 def grid_rebuild(pos, alive, hiwater, h, head, nxt, prv, bucket):
     """Re-insert every live unit into an empty grid of cell side ``h``."""
     head[:] = -1
@@ -154,38 +167,32 @@ def grid_rebuild(pos, alive, hiwater, h, head, nxt, prv, bucket):
     cell = np.zeros(pos.shape[1], dtype=np.int64)
     for u in range(hiwater):
         if alive[u]:
-            bk = _bucket_of(pos[u], h, mask, cell)
+            bk = _bucket_of(pos, u, h, mask)
             _grid_link(u, bk, head, nxt, prv, bucket)
 
 
-@njit(cache=True, nogil=True)
-def _consider(u, dd, best_i, best_d, k):
-    # insert (u, dd) into the sorted top-k lists, ignoring duplicates of u
-    for a in range(k):
-        if best_i[a] == u:
-            return
-    if dd >= best_d[k - 1]:
-        return
-    a = k - 1
-    while a > 0 and best_d[a - 1] > dd:
-        best_d[a] = best_d[a - 1]
-        best_i[a] = best_i[a - 1]
-        a -= 1
-    best_d[a] = dd
-    best_i[a] = u
+@njit(cache=True, nogil=True, inline="always")
+def _insert3(u, sd, i0, i1, i2, d0, d1, d2):
+    """Insert unit ``u`` at squared distance ``sd`` into the ascending best
+    three (a tie goes after the units already held)."""
+    if sd < d0:
+        return u, i0, i1, sd, d0, d1
+    if sd < d1:
+        return i0, u, i1, d0, sd, d1
+    return i0, i1, u, d0, d1, sd
 
 
-@njit(cache=True, nogil=True)
-def _sqdist(x, pos, u):
+@njit(cache=True, nogil=True, inline="always")
+def _sqdist(X, kx, pos, u):
     s = 0.0
-    for i in range(x.shape[0]):
-        t = x[i] - pos[u, i]
+    for i in range(X.shape[1]):
+        t = X[kx, i] - pos[u, i]
         s += t * t
     return s
 
 
-@njit(cache=True, nogil=True)
-def _compatible(u, nx, unrm, min_cos):
+@njit(cache=True, nogil=True, inline="always")
+def _compatible(u, NX, kx, unrm, min_cos):
     # a signal competes only among units whose normal is within the angle
     # arccos(min_cos) of its own (units or signals without a normal: always)
     if min_cos <= -1.0:
@@ -193,131 +200,150 @@ def _compatible(u, nx, unrm, min_cos):
     s = 0.0
     a = 0.0
     b = 0.0
-    for i in range(nx.shape[0]):
-        s += nx[i] * unrm[u, i]
-        a += nx[i] * nx[i]
+    for i in range(NX.shape[1]):
+        s += NX[kx, i] * unrm[u, i]
+        a += NX[kx, i] * NX[kx, i]
         b += unrm[u, i] * unrm[u, i]
     if a == 0.0 or b == 0.0:
         return True
     return s >= min_cos * np.sqrt(a * b)
 
 
-@njit(cache=True, nogil=True)
-def _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm):
-    for a in range(k):
-        best_i[a] = -1
-        best_d[a] = np.inf
+@njit(cache=True, nogil=True, inline="always")
+def _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm):
+    i0 = -1
+    i1 = -1
+    i2 = -1
+    d0 = np.inf
+    d1 = np.inf
+    d2 = np.inf
     for u in range(hiwater):
         if alive[u]:
-            dd = _sqdist(x, pos, u)
-            if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
-                _consider(u, dd, best_i, best_d, k)
+            sd = _sqdist(X, kx, pos, u)
+            if sd < (d2 if k == 3 else d1) and _compatible(u, NX, kx, unrm, use_nrm):
+                i0, i1, i2, d0, d1, d2 = _insert3(u, sd, i0, i1, i2, d0, d1, d2)
+    return i0, i1, (i2 if k == 3 else -1), d0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm):
-    u = head[_cell_hash(cell, mask)]
-    while u >= 0:
-        dd = _sqdist(x, pos, u)
-        if dd < best_d[k - 1] and _compatible(u, nx, unrm, use_nrm):
-            _consider(u, dd, best_i, best_d, k)
-        u = nxt[u]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _reach(x, lo, width, h):
-    """Distance from ``x`` to the faces of the block of cells ``lo .. lo + width - 1``:
-    every unit outside the block is at least this far."""
-    lim = np.inf
-    for i in range(x.shape[0]):
-        a = x[i] - lo[i] * h
-        b = (lo[i] + width) * h - x[i]
-        if a < lim:
-            lim = a
-        if b < lim:
-            lim = b
-    return lim
-
-
-@njit(cache=True, nogil=True)
-def nearest_k(x, pos, alive, hiwater, nalive, h, head, nxt, brute, best_i, best_d, k,
-              cell, qcell, off, nx, unrm, use_nrm):
-    """The ``k`` nearest live units of ``x`` (squared distances, ascending).
+def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX, unrm, use_nrm):
+    """The ``k`` (2 or 3) nearest live units of the signal ``x = X[kx]``:
+    ``(i0, i1, i2, d0)``, nearest first (-1 where there are fewer units; i2
+    is -1 when k == 2), d0 the squared distance to the nearest.  ``cq`` is a
+    (3, d) int64 scratch array.
 
     With ``use_nrm`` > -1, only units whose normal ``unrm[u]`` makes an angle
-    of cosine at least ``use_nrm`` with the signal's normal ``nx`` compete.
+    of cosine at least ``use_nrm`` with the signal's normal ``NX[kx]`` compete.
+
+    Stage 0 visits the 2^d cells around the cell corner nearest to x: they
+    reach at least h/2 beyond x on every side, which usually holds the k
+    nearest.  Stage r >= 1 visits the ring |offset|_inf == r around x's own
+    cell, skipping the cells of stage 0 and every cell whose box is farther
+    from x than the current k-th best, until nothing unvisited can be closer.
     """
-    d = x.shape[0]
+    d = X.shape[1]
     if brute != 0 or nalive <= 16:
-        _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
-        return
-    for a in range(k):
-        best_i[a] = -1
-        best_d[a] = np.inf
+        return _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm)
+    cell = cq[0]
+    qcell = cq[1]
+    off = cq[2]
+    i0 = -1
+    i1 = -1
+    i2 = -1
+    d0 = np.inf
+    d1 = np.inf
+    d2 = np.inf
     mask = head.shape[0] - 1
-    # phase 1: the 2^d cells around the cell corner nearest to x; they reach at
-    # least h/2 beyond x on every side, which usually holds the k nearest
     for i in range(d):
-        q = x[i] / h
+        q = X[kx, i] / h
         c = np.int64(np.floor(q))
-        qcell[i] = c
-        off[i] = c - 1 if q - c < 0.5 else c
-        cell[i] = off[i]
+        qcell[i] = c  # x's own cell
+        cell[i] = c - 1 if q - c < 0.5 else c  # stage 0's block, lowest corner
+    r = 0
     while True:
-        _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm)
-        i = 0
-        while i < d:  # odometer over the block
-            cell[i] += 1
-            if cell[i] <= off[i] + 1:
-                break
-            cell[i] = off[i]
-            i += 1
-        if i == d:
-            break
-    lim = _reach(x, off, 2, h)
-    if best_i[k - 1] >= 0 and best_d[k - 1] <= lim * lim:
-        return
-    # phase 2: rings |offset|_inf == r around x's own cell, until nothing
-    # unvisited can be closer (cells of phase 1 may be seen again: harmless)
-    r = 1
-    while True:
-        n_cells = 1
-        for i in range(d):
-            n_cells *= 2 * r + 1
-        if n_cells > 4 * nalive + 64:
-            _nearest_brute(x, pos, alive, hiwater, best_i, best_d, k, nx, unrm, use_nrm)
-            return
-        for i in range(d):
-            off[i] = -r
-        while True:
-            on_ring = False
+        lo_o = 0 if r == 0 else -r  # offsets of this stage, per coordinate
+        hi_o = 1 if r == 0 else r
+        if r > 0:
+            n_cells = 1
             for i in range(d):
-                if off[i] == r or off[i] == -r:
-                    on_ring = True
-                    break
-            if on_ring:
-                for i in range(d):
-                    cell[i] = qcell[i] + off[i]
-                _scan_cell(cell, mask, x, pos, head, nxt, best_i, best_d, k, nx, unrm, use_nrm)
+                n_cells *= 2 * r + 1
+            if n_cells > 4 * nalive + 64:
+                return _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm)
+        for i in range(d):
+            off[i] = lo_o
+        while True:
+            dk = d2 if k == 3 else d1
+            hv = np.int64(HASH_SEED)
+            on_ring = r == 0
+            in_block = r > 0
+            gap = 0.0
+            for i in range(d):
+                if r == 0:
+                    c = cell[i] + off[i]
+                else:
+                    o = off[i]
+                    if o == r or o == -r:
+                        on_ring = True
+                    c = qcell[i] + o
+                    if c < cell[i] or c > cell[i] + 1:
+                        in_block = False
+                    lo = c * h
+                    xi = X[kx, i]
+                    if xi < lo:
+                        gap += (lo - xi) * (lo - xi)
+                    elif xi > lo + h:
+                        gap += (xi - lo - h) * (xi - lo - h)
+                hv = _hash_step(hv, c)
+            if on_ring and not in_block and gap < dk:
+                u = head[_hash_end(hv, mask)]
+                while u >= 0:  # the bucket's list; the best k stay in registers
+                    sd = 0.0
+                    for i in range(d):
+                        t = X[kx, i] - pos[u, i]
+                        sd += t * t
+                    dk = d2 if k == 3 else d1
+                    if sd < dk and u != i0 and u != i1 and u != i2:
+                        ok = True
+                        if use_nrm > -1.0:
+                            sn = 0.0
+                            na = 0.0
+                            nb = 0.0
+                            for i in range(d):
+                                sn += NX[kx, i] * unrm[u, i]
+                                na += NX[kx, i] * NX[kx, i]
+                                nb += unrm[u, i] * unrm[u, i]
+                            if na != 0.0 and nb != 0.0:
+                                ok = sn >= use_nrm * np.sqrt(na * nb)
+                        if ok:
+                            i0, i1, i2, d0, d1, d2 = _insert3(u, sd, i0, i1, i2, d0, d1, d2)
+                    u = nxt[u]
             i = 0
-            while i < d:  # odometer over [-r, r]^d
+            while i < d:  # odometer over [lo_o, hi_o]^d
                 off[i] += 1
-                if off[i] <= r:
+                if off[i] <= hi_o:
                     break
-                off[i] = -r
+                off[i] = lo_o
                 i += 1
             if i == d:
                 break
+        # every unit outside the cells visited so far is at least lim away
+        lim = np.inf
         for i in range(d):
-            off[i] = qcell[i] - r
-        lim = _reach(x, off, 2 * r + 1, h)
-        if best_i[k - 1] >= 0 and best_d[k - 1] <= lim * lim:
-            return
+            lo = (cell[i] if r == 0 else qcell[i] - r) * h
+            w = (2 if r == 0 else 2 * r + 1) * h
+            xi = X[kx, i]
+            if xi - lo < lim:
+                lim = xi - lo
+            if lo + w - xi < lim:
+                lim = lo + w - xi
+        dk = d2 if k == 3 else d1
+        if dk <= lim * lim:
+            return i0, i1, (i2 if k == 3 else -1), d0
         r += 1
 
 
 # =============================================================================== edges
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _slot(nbr, deg, i, j):
     for a in range(deg[i]):
         if nbr[i, a] == j:
@@ -325,8 +351,18 @@ def _slot(nbr, deg, i, j):
     return -1
 
 
-@njit(cache=True, nogil=True)
-def _add_edge(nbr, age, deg, i, j):
+@njit(cache=True, nogil=True, inline="always")
+def _touch(lt, nbr, deg, i):
+    # an edge at i changes the link of i and of every neighbour of i
+    lt[i] = -1
+    for a in range(deg[i]):
+        lt[nbr[i, a]] = -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _add_edge(nbr, age, deg, i, j, lt):
+    _touch(lt, nbr, deg, i)
+    _touch(lt, nbr, deg, j)
     a = deg[i]
     nbr[i, a] = j
     age[i, a] = 0
@@ -337,8 +373,9 @@ def _add_edge(nbr, age, deg, i, j):
     deg[j] = b + 1
 
 
-@njit(cache=True, nogil=True)
-def _drop_slot(nbr, age, deg, i, a):
+@njit(cache=True, nogil=True, inline="always")
+def _drop_slot(nbr, age, deg, i, a, lt):
+    _touch(lt, nbr, deg, i)
     last = deg[i] - 1
     nbr[i, a] = nbr[i, last]
     age[i, a] = age[i, last]
@@ -347,18 +384,18 @@ def _drop_slot(nbr, age, deg, i, a):
     deg[i] = last
 
 
-@njit(cache=True, nogil=True)
-def _remove_edge(nbr, age, deg, i, j):
+@njit(cache=True, nogil=True, inline="always")
+def _remove_edge(nbr, age, deg, i, j, lt):
     a = _slot(nbr, deg, i, j)
     if a >= 0:
-        _drop_slot(nbr, age, deg, i, a)
+        _drop_slot(nbr, age, deg, i, a, lt)
     b = _slot(nbr, deg, j, i)
     if b >= 0:
-        _drop_slot(nbr, age, deg, j, b)
+        _drop_slot(nbr, age, deg, j, b, lt)
 
 
 # =============================================================================== links
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def link_type(i, nbr, deg, dim, mark, loc, cnt, degl, parent):
     """Type of the link of unit ``i`` (LINK_* constant), from the graph only.
 
@@ -433,44 +470,37 @@ def link_type(i, nbr, deg, dim, mark, loc, cnt, degl, parent):
     return LINK_NONE
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _is_regular(s):
     return s == DISK or s == HALF_DISK or s == PATCH or s == BOUNDARY
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _is_stable(s, bstable):
     return s == PATCH or (bstable != 0 and s == BOUNDARY)
 
 
-@njit(cache=True, nogil=True)
-def next_state(b, state, firing, nbr, deg, dim, T_f, mark, loc, cnt, degl, parent):
-    """The state unit ``b`` moves to when it wins (one transition, spec §5.4)."""
-    s = state[b]
+@njit(cache=True, nogil=True, inline="always")
+def _transition(s, habituated, nbr_hab, nbr_reg, t):
+    """One transition of a winner in state ``s`` (spec §5.4), from scalars:
+    whether its firing counter is below T_f, whether all its neighbours are
+    past ACTIVE (``nbr_hab``) and all regular (``nbr_reg``), and its link
+    type ``t`` (only read from CONNECTED on, when ``nbr_hab``)."""
     if s == ACTIVE:
-        if firing[b] < T_f:
+        if habituated:
             return HABITUATED
         return ACTIVE
-    nbr_hab = True
-    nbr_reg = True
-    for a in range(deg[b]):
-        t = state[nbr[b, a]]
-        if t == ACTIVE:
-            nbr_hab = False
-        if not _is_regular(t):
-            nbr_reg = False
     if s == HABITUATED:
         if nbr_hab:
             return CONNECTED
         return HABITUATED
     if not nbr_hab:
         return HABITUATED
-    lt = link_type(b, nbr, deg, dim, mark, loc, cnt, degl, parent)
-    if lt == LINK_SPHERE:
+    if t == LINK_SPHERE:
         base = DISK
-    elif lt == LINK_HALF_SPHERE:
+    elif t == LINK_HALF_SPHERE:
         base = HALF_DISK
-    elif lt == LINK_NONE:
+    elif t == LINK_NONE:
         base = CONNECTED
     else:
         base = SINGULAR
@@ -498,8 +528,35 @@ def next_state(b, state, firing, nbr, deg, dim, T_f, mark, loc, cnt, degl, paren
     return s
 
 
-# =============================================================================== units
 @njit(cache=True, nogil=True)
+def next_state(b, state, firing, nbr, deg, dim, T_f, mark, loc, cnt, degl, parent, lt):
+    """The state unit ``b`` moves to when it wins (one transition, spec §5.4):
+    step 7 of ``run_signals``, which runs the same statements in place.
+
+    ``lt`` caches each unit's link type (-1: not known); the edge primitives
+    reset it for every unit whose link an edge change can alter.
+    """
+    s = state[b]
+    nbr_hab = True
+    nbr_reg = True
+    t = LINK_NONE
+    if s != ACTIVE:
+        for a in range(deg[b]):
+            w = state[nbr[b, a]]
+            if w == ACTIVE:
+                nbr_hab = False
+            if not _is_regular(w):
+                nbr_reg = False
+        if s != HABITUATED and nbr_hab:
+            t = lt[b]
+            if t < 0:
+                t = link_type(b, nbr, deg, dim, mark, loc, cnt, degl, parent)
+                lt[b] = t
+    return _transition(s, firing[b] < T_f, nbr_hab, nbr_reg, t)
+
+
+# =============================================================================== units
+@njit(cache=True, nogil=True, inline="always")
 def _delete_unit(u, alive, state, counts, deg, head, nxt, prv, bucket, free, cnt):
     alive[u] = False
     counts[state[u]] -= 1
@@ -511,9 +568,9 @@ def _delete_unit(u, alive, state, counts, deg, head, nxt, prv, bucket, free, cnt
     cnt[C_REMOVALS] += 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, head, nxt, prv,
-              bucket, free, cnt, cell):
+              bucket, free, cnt):
     if cnt[C_NFREE] > 0:
         cnt[C_NFREE] -= 1
         v = free[cnt[C_NFREE]]
@@ -530,7 +587,7 @@ def _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, he
     alive[v] = True
     deg[v] = 0
     mask = head.shape[0] - 1
-    bk = _bucket_of(pos[v], h, mask, cell)
+    bk = _bucket_of(pos, v, h, mask)
     _grid_link(v, bk, head, nxt, prv, bucket)
     cnt[C_NALIVE] += 1
     cnt[C_INSERTIONS] += 1
@@ -541,20 +598,19 @@ def _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, he
 def add_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, head, nxt, prv,
              bucket, free, cnt):
     """Create an unconnected ACTIVE unit at ``p`` (used for initialisation)."""
-    cell = np.zeros(pos.shape[1], dtype=np.int64)
     return _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, head, nxt,
-                     prv, bucket, free, cnt, cell)
+                     prv, bucket, free, cnt)
 
 
 @njit(cache=True, nogil=True)
 def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head, nxt, prv,
-          bucket, free, cnt):
+          bucket, free, cnt, lt):
     hi = cnt[C_HIWATER]
     for u in range(hi):
         if alive[u] and tick - last_win[u] > limit and cnt[C_NALIVE] > 2:
             while deg[u] > 0:
                 j = nbr[u, deg[u] - 1]
-                _remove_edge(nbr, age, deg, u, j)
+                _remove_edge(nbr, age, deg, u, j, lt)
                 if deg[j] == 0 and cnt[C_NALIVE] > 2:
                     _delete_unit(j, alive, state, counts, deg, head, nxt, prv, bucket, free, cnt)
             _delete_unit(u, alive, state, counts, deg, head, nxt, prv, bucket, free, cnt)
@@ -563,7 +619,7 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
 # =============================================================================== step
 @njit(cache=True, nogil=True)
 def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
-                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm):
+                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt):
     """Feed signals ``X[start:stop]`` to the network, one SOAM iteration each.
 
     Parameters
@@ -579,6 +635,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         zeros compete with every unit).
     unrm : (C, d) float64
         Each unit's normal: a running mean of the normals of its signals.
+    lt : (C,) int8
+        Cached link type of each unit, -1 where unknown (see ``next_state``).
 
     Returns
     -------
@@ -619,29 +677,24 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     use_nrm = fp[F_NCOS]
 
     kq = 3 if (face != 0 and dim == 2) else 2
-    best_i = np.full(3, -1, dtype=np.int64)
-    best_d = np.full(3, np.inf)
-    cell = np.zeros(d, dtype=np.int64)
-    qcell = np.zeros(d, dtype=np.int64)
-    off = np.zeros(d, dtype=np.int64)
+    cq = np.zeros((3, d), dtype=np.int64)
     degl = np.zeros(K, dtype=np.int64)
     parent = np.zeros(K, dtype=np.int64)
+    mid = np.empty(d)
+    mask = head.shape[0] - 1
     reap_every = inact // 10 if inact >= 10 else 1
 
     for k in range(start, stop):
         # room for this tick: one new unit and two new edges per winner at most
         if cnt[C_NFREE] == 0 and cnt[C_HIWATER] >= C:
             return k, STATUS_NEED_CAPACITY
-        x = X[k]
-        nx = NX[k]
-        nearest_k(x, pos, alive, cnt[C_HIWATER], cnt[C_NALIVE], h, head, nxt, brute,
-                  best_i, best_d, kq, cell, qcell, off, nx, unrm, use_nrm)
-        if best_i[kq - 1] < 0:  # too few units on this side yet: everyone competes
-            nearest_k(x, pos, alive, cnt[C_HIWATER], cnt[C_NALIVE], h, head, nxt, brute,
-                      best_i, best_d, kq, cell, qcell, off, nx, unrm, -1.0)
-        b = best_i[0]
-        s = best_i[1]
-        t = best_i[2] if kq == 3 else -1
+        cos = use_nrm
+        for attempt in range(2):  # one call site: each inlined copy costs NRT traffic
+            b, s, t, dist2 = nearest_k(X, k, pos, alive, cnt[C_HIWATER], cnt[C_NALIVE], h, head,
+                                       nxt, brute, kq, cq, NX, unrm, cos)
+            if (t if kq == 3 else s) >= 0:
+                break
+            cos = -1.0  # too few units on this side yet: everyone competes
         if deg[b] >= K - 2 or deg[s] >= K - 2 or (t >= 0 and deg[t] >= K - 2):
             return k, STATUS_NEED_DEGREE
         cnt[C_TICK] += 1
@@ -649,12 +702,17 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         sb_old = state[b]
 
         # 3. competitive Hebbian edge
-        a = _slot(nbr, deg, b, s)
+        a = deg[b] - 1
+        while a >= 0 and nbr[b, a] != s:
+            a -= 1
         if a >= 0:
             age[b, a] = 0
-            age[s, _slot(nbr, deg, s, b)] = 0
+            c = 0
+            while nbr[s, c] != b:
+                c += 1
+            age[s, c] = 0
         else:
-            _add_edge(nbr, age, deg, b, s)
+            _add_edge(nbr, age, deg, b, s, lt)
         if t >= 0:
             # 3.1 face completion on witness (lab-code option, spec §3.1)
             sb = state[b]
@@ -667,9 +725,9 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                 bt = _slot(nbr, deg, b, t) >= 0
                 stt = _slot(nbr, deg, s, t) >= 0
                 if (not bt) and stt:
-                    _add_edge(nbr, age, deg, b, t)
+                    _add_edge(nbr, age, deg, b, t, lt)
                 elif bt and not stt:
-                    _add_edge(nbr, age, deg, s, t)
+                    _add_edge(nbr, age, deg, s, t, lt)
 
         # 4. aging, unless the winner is exempt
         if exempt == 0:
@@ -683,32 +741,34 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             while a >= 0:
                 j = nbr[b, a]
                 age[b, a] += 1
-                c = _slot(nbr, deg, j, b)
+                c = 0
+                while nbr[j, c] != b:  # b's slot in j's list (edges are symmetric)
+                    c += 1
                 age[j, c] = age[b, a]
                 if age[b, a] > T_age:
-                    _drop_slot(nbr, age, deg, b, a)
-                    _drop_slot(nbr, age, deg, j, c)
+                    _drop_slot(nbr, age, deg, b, a, lt)
+                    _drop_slot(nbr, age, deg, j, c, lt)
                     if deg[j] == 0 and cnt[C_NALIVE] > 2:
                         _delete_unit(j, alive, state, counts, deg, head, nxt, prv, bucket,
                                      free, cnt)
                 a -= 1
 
         # 5. insertion (habituation read before this tick's firing update)
-        dist = np.sqrt(best_d[0])
+        dist = np.sqrt(dist2)
         rb = thr[b]
         if firing[b] < T_f and dist > rb and cnt[C_NALIVE] < maxunits:
-            mid = np.empty(d)
             for i in range(d):
-                mid[i] = 0.5 * (pos[b, i] + x[i])
+                mid[i] = 0.5 * (pos[b, i] + X[k, i])
             v = _new_unit(mid, R, pos, firing, thr, state, last_win, alive, counts, deg, h,
-                          head, nxt, prv, bucket, free, cnt, cell)
+                          head, nxt, prv, bucket, free, cnt)
+            lt[v] = -1
             for i in range(d):
-                unrm[v, i] = nx[i]
+                unrm[v, i] = NX[k, i]
             if alive[s] and _slot(nbr, deg, b, s) >= 0:
-                _remove_edge(nbr, age, deg, b, s)
-            _add_edge(nbr, age, deg, b, v)
+                _remove_edge(nbr, age, deg, b, s, lt)
+            _add_edge(nbr, age, deg, b, v, lt)
             if alive[s]:
-                _add_edge(nbr, age, deg, v, s)
+                _add_edge(nbr, age, deg, v, s, lt)
 
         # 6. firing counters
         firing[b] += (alpha_h * (1.0 - firing[b]) - 1.0) / tau_f
@@ -717,7 +777,24 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             firing[j] += (alpha_h * (1.0 - firing[j]) - 1.0) / tau_fn
 
         # 7. state of the winner (one transition)
-        ns = next_state(b, state, firing, nbr, deg, dim, T_f, mark, loc, cnt, degl, parent)
+        # (next_state's statements, in place: see the note on speed)
+        s0 = state[b]
+        nbr_hab = True
+        nbr_reg = True
+        lk = LINK_NONE
+        if s0 != ACTIVE:
+            for a in range(deg[b]):
+                w = state[nbr[b, a]]
+                if w == ACTIVE:
+                    nbr_hab = False
+                if not _is_regular(w):
+                    nbr_reg = False
+            if s0 != HABITUATED and nbr_hab:
+                lk = lt[b]
+                if lk < 0:
+                    lk = link_type(b, nbr, deg, dim, mark, loc, cnt, degl, parent)
+                    lt[b] = lk
+        ns = _transition(s0, firing[b] < T_f, nbr_hab, nbr_reg, lk)
         if ns != state[b]:
             counts[state[b]] -= 1
             counts[ns] += 1
@@ -742,35 +819,49 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             if thr[b] < lo:
                 thr[b] = lo
 
-        # 9. landmarks
-        if _is_stable(ns, bstable):
-            g = eta_s * firing[b]
-            if g != 0.0:
-                for i in range(d):
-                    pos[b, i] += g * (x[i] - pos[b, i])
-                _grid_move(b, pos, h, head, nxt, prv, bucket, cell)
-        else:
-            g = eta_b * firing[b]
+        # 9. landmarks: the winner, and its neighbours unless it is stable
+        stable_b = _is_stable(ns, bstable)
+        n_move = 0 if (stable_b or eta_n == 0.0) else deg[b]
+        for a in range(-1, n_move):
+            if a < 0:
+                j = b
+                g = (eta_s if stable_b else eta_b) * firing[b]
+                if stable_b and g == 0.0:
+                    continue
+            else:
+                j = nbr[b, a]
+                g = eta_n * firing[j]
+            hv = np.int64(HASH_SEED)
             for i in range(d):
-                pos[b, i] += g * (x[i] - pos[b, i])
-            _grid_move(b, pos, h, head, nxt, prv, bucket, cell)
-            if eta_n != 0.0:
-                for a in range(deg[b]):
-                    j = nbr[b, a]
-                    g = eta_n * firing[j]
-                    for i in range(d):
-                        pos[j, i] += g * (x[i] - pos[j, i])
-                    _grid_move(j, pos, h, head, nxt, prv, bucket, cell)
+                pos[j, i] += g * (X[k, i] - pos[j, i])
+                hv = _hash_step(hv, np.int64(np.floor(pos[j, i] / h)))
+            bk = _hash_end(hv, mask)
+            if bk != bucket[j]:  # _grid_unlink + _grid_link, written out
+                pa = prv[j]
+                pb = nxt[j]
+                if pa >= 0:
+                    nxt[pa] = pb
+                else:
+                    head[bucket[j]] = pb
+                if pb >= 0:
+                    prv[pb] = pa
+                first = head[bk]
+                nxt[j] = first
+                prv[j] = -1
+                if first >= 0:
+                    prv[first] = j
+                head[bk] = j
+                bucket[j] = bk
         last_win[b] = tick
         if use_nrm > -1.0:
             for i in range(d):
-                unrm[b, i] += 0.2 * (nx[i] - unrm[b, i])
+                unrm[b, i] += 0.2 * (NX[k, i] - unrm[b, i])
 
         # inactivity reaper (spec A13)
         if inact > 0 and tick - cnt[C_LASTREAP] >= reap_every:
             cnt[C_LASTREAP] = tick
             _reap(tick, inact, pos, alive, state, counts, last_win, nbr, age, deg, head, nxt,
-                  prv, bucket, free, cnt)
+                  prv, bucket, free, cnt, lt)
 
         # 10. convergence
         nst = counts[PATCH]

@@ -202,6 +202,7 @@ class SOAM:
         st["free"] = np.zeros(C, dtype=np.int64)
         st["mark"] = np.zeros(C, dtype=np.int64)
         st["loc"] = np.zeros(C, dtype=np.int64)
+        st["lt"] = np.full(C, -1, dtype=np.int8)
         cnt = np.zeros(K.N_CNT, dtype=np.int64)
         cnt[K.C_FIRSTCONV] = -1
         cnt[K.C_STABLESINCE] = -1
@@ -215,9 +216,9 @@ class SOAM:
         C = st["pos"].shape[0]
         C2 = 2 * C
         for k in ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
-                  "nxt", "prv", "bucket", "free", "mark", "loc"):
+                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt"):
             a = st[k]
-            fill = -1 if k in ("nbr", "nxt", "prv", "bucket") else (1 if k == "firing" else 0)
+            fill = -1 if k in ("nbr", "nxt", "prv", "bucket", "lt") else (1 if k == "firing" else 0)
             new = np.full((C2,) + a.shape[1:], fill, dtype=a.dtype)
             new[:C] = a
             st[k] = new
@@ -341,7 +342,7 @@ class SOAM:
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
-                                      st["cnt"], st["unrm"])
+                                      st["cnt"], st["unrm"], st["lt"])
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
             elif status == K.STATUS_NEED_DEGREE:

@@ -11,8 +11,9 @@ class Graph:
         self.nbr = np.full((n, K_), -1, dtype=np.int64)
         self.age = np.zeros((n, K_), dtype=np.int64)
         self.deg = np.zeros(n, dtype=np.int64)
+        self.lt = np.full(n, -1, dtype=np.int8)
         for i, j in edges:
-            K._add_edge(self.nbr, self.age, self.deg, i, j)
+            K._add_edge(self.nbr, self.age, self.deg, i, j, self.lt)
         self.mark = np.zeros(n, dtype=np.int64)
         self.loc = np.zeros(n, dtype=np.int64)
         self.cnt = np.zeros(K.N_CNT, dtype=np.int64)
@@ -27,7 +28,7 @@ class Graph:
         Kd = self.nbr.shape[1]
         return K.next_state(i, np.asarray(state, dtype=np.int8), firing, self.nbr, self.deg,
                             dim, T_f, self.mark, self.loc, self.cnt, np.zeros(Kd, np.int64),
-                            np.zeros(Kd, np.int64))
+                            np.zeros(Kd, np.int64), np.full(self.n, -1, np.int8))
 
 
 def cone(link_edges, n_link):

@@ -48,15 +48,11 @@ def test_grid_search_matches_brute_force(rng):
         bucket = np.full(3000, -1, np.int64)
         K.grid_rebuild(pos, alive, 3000, h, head, nxt, prv, bucket)
         for x in rng.uniform(-20, 276, size=(200, 4)):
-            out = []
-            for brute in (0, 1):
-                bi = np.full(3, -1, np.int64)
-                bd = np.full(3, np.inf)
-                K.nearest_k(x, pos, alive, 3000, int(alive.sum()), h, head, nxt, brute, bi, bd,
-                            3, np.zeros(4, np.int64), np.zeros(4, np.int64), np.zeros(4, np.int64),
-                            np.zeros(4), np.zeros((3000, 4)), -1.0)
-                out.append(bi.copy())
-            assert (out[0] == out[1]).all()
+            out = [K.nearest_k(x[None, :], 0, pos, alive, 3000, int(alive.sum()), h, head, nxt,
+                               brute, 3, np.zeros((3, 4), np.int64), np.zeros((1, 4)),
+                               np.zeros((3000, 4)), -1.0)
+                   for brute in (0, 1)]
+            assert out[0] == out[1]
 
 
 def test_grid_and_brute_force_runs_are_identical(rng):
@@ -108,3 +104,21 @@ def test_inactivity_reaper_removes_dead_component():
     m.partial_fit(np.tile([[0.0, 0, 0]], (3000, 1)))
     assert m.n_units_ < n_before
     assert m.n_units_ >= 2
+
+
+def test_cached_link_types_match_a_fresh_evaluation(rng):
+    """The kernel caches each unit's link type and the edge primitives forget
+    it wherever an edge change can alter a link: after runs that grow, age
+    and delete edges, every cached value equals a from-scratch evaluation."""
+    X = _sphere(rng, 5000)
+    m = SOAM(SOAMParams(), random_state=5)
+    for _ in range(4):
+        m.partial_fit(X[rng.integers(0, len(X), 40_000)])
+        st = m._st
+        hi = int(st["cnt"][K.C_HIWATER])
+        fresh = K.all_link_types(st["nbr"], st["deg"], st["alive"], hi, 2, st["mark"],
+                                 st["loc"], st["cnt"])
+        cached = st["lt"][:hi]
+        known = st["alive"][:hi] & (cached >= 0)
+        assert known.sum() > 100  # the cache is in use
+        np.testing.assert_array_equal(cached[known], fresh[known])
