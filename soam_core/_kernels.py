@@ -183,33 +183,6 @@ def _insert3(u, sd, i0, i1, i2, d0, d1, d2):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _sqdist(X, kx, pos, u):
-    s = 0.0
-    for i in range(X.shape[1]):
-        t = X[kx, i] - pos[u, i]
-        s += t * t
-    return s
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _compatible(u, NX, kx, unrm, min_cos):
-    # a signal competes only among units whose normal is within the angle
-    # arccos(min_cos) of its own (units or signals without a normal: always)
-    if min_cos <= -1.0:
-        return True
-    s = 0.0
-    a = 0.0
-    b = 0.0
-    for i in range(NX.shape[1]):
-        s += NX[kx, i] * unrm[u, i]
-        a += NX[kx, i] * NX[kx, i]
-        b += unrm[u, i] * unrm[u, i]
-    if a == 0.0 or b == 0.0:
-        return True
-    return s >= min_cos * np.sqrt(a * b)
-
-
-@njit(cache=True, nogil=True, inline="always")
 def _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm):
     i0 = -1
     i1 = -1
@@ -217,11 +190,28 @@ def _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm):
     d0 = np.inf
     d1 = np.inf
     d2 = np.inf
-    for u in range(hiwater):
+    d = X.shape[1]
+    na = 0.0  # |normal of the signal|^2; a unit competes when the angle is small enough
+    for i in range(d):
+        na += NX[kx, i] * NX[kx, i]
+    for u in range(hiwater):  # written out: see the note on speed
         if alive[u]:
-            sd = _sqdist(X, kx, pos, u)
-            if sd < (d2 if k == 3 else d1) and _compatible(u, NX, kx, unrm, use_nrm):
-                i0, i1, i2, d0, d1, d2 = _insert3(u, sd, i0, i1, i2, d0, d1, d2)
+            sd = 0.0
+            for i in range(d):
+                t = X[kx, i] - pos[u, i]
+                sd += t * t
+            if sd < (d2 if k == 3 else d1):
+                ok = True
+                if use_nrm > -1.0:
+                    sn = 0.0
+                    nb = 0.0
+                    for i in range(d):
+                        sn += NX[kx, i] * unrm[u, i]
+                        nb += unrm[u, i] * unrm[u, i]
+                    if na != 0.0 and nb != 0.0:
+                        ok = sn >= use_nrm * np.sqrt(na * nb)
+                if ok:
+                    i0, i1, i2, d0, d1, d2 = _insert3(u, sd, i0, i1, i2, d0, d1, d2)
     return i0, i1, (i2 if k == 3 else -1), d0
 
 
@@ -247,6 +237,9 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
     cell = cq[0]
     qcell = cq[1]
     off = cq[2]
+    na = 0.0  # as in _nearest_brute
+    for i in range(d):
+        na += NX[kx, i] * NX[kx, i]
     i0 = -1
     i1 = -1
     i2 = -1
@@ -306,11 +299,9 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
                         ok = True
                         if use_nrm > -1.0:
                             sn = 0.0
-                            na = 0.0
                             nb = 0.0
                             for i in range(d):
                                 sn += NX[kx, i] * unrm[u, i]
-                                na += NX[kx, i] * NX[kx, i]
                                 nb += unrm[u, i] * unrm[u, i]
                             if na != 0.0 and nb != 0.0:
                                 ok = sn >= use_nrm * np.sqrt(na * nb)
