@@ -18,8 +18,9 @@ in a plain ``feed`` loop in this process (batch 50,000, as ``soam run``), and
 under its flat-out pacing (``ViewSettings.flat_out_cpu_share``).  Runs
 alternate; medians; ratio = viewer / baseline.  Each run also prints the CPU
 each thread group used (cores: 1.0 = one core all the time): gui, worker,
-llvmpipe (0 with LP_NUM_THREADS=0), other.  Other jobs on the machine change
-the figures: check the load average printed with each run.
+llvmpipe (Mesa's rasterizer threads; 0 with LP_NUM_THREADS=0), other.  Other
+jobs on the machine change the figures: check the load average printed with
+each run.
 """
 
 from __future__ import annotations
@@ -32,7 +33,6 @@ import threading
 import time
 
 os.environ.setdefault("QT_API", "pyqt5")
-os.environ.setdefault("LP_NUM_THREADS", "0")  # as soam_viewer sets it (before any GL context)
 
 import numpy as np  # noqa: E402
 
@@ -277,8 +277,9 @@ def main(argv=None):
         src = sc.load_input(args.input)
         p = sc.preset("default").replace(R=args.R)
         print(f"## core: signals/s on {args.input}, R = {p.R}, {args.signals:,} signals, "
-              f"seed 0, GUI CPU share <= {args.share or ViewSettings.flat_out_cpu_share}, LP_NUM_THREADS="
-              f"{os.environ.get('LP_NUM_THREADS')}; baseline = feed/partial_fit loop "
+              f"seed 0, GUI CPU share <= {args.share or ViewSettings.flat_out_cpu_share}, "
+              f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', '(Mesa default)')}; "
+              f"baseline = feed/partial_fit loop "
               f"(batch {args.baseline_batch:,}), viewer = worker thread flat out (batch "
               f"{FLAT_OUT_BATCH:,}) + window drawing; load {os.getloadavg()[0]:.2f}")
         base, view, fps = [], [], []

@@ -9,14 +9,12 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("QT_API", "pyqt5")
-# Mesa's software rasterizer (llvmpipe) starts one thread per core by default, so on
-# a small machine every frame takes CPU from the core's worker thread.  0 = rasterize
-# in the GUI thread itself: drawing never uses more than the GUI's one core, and the
-# GUI's CPU time (time.thread_time) includes it, which the flat-out frame pacing uses.
-# llvmpipe reads it once, when the first GL context is made (QApplication / VTK), so
-# it is set on import; an explicit LP_NUM_THREADS in the environment wins.  Hardware
-# OpenGL ignores it.
-os.environ.setdefault("LP_NUM_THREADS", "0")
+# LP_NUM_THREADS (Mesa's software rasterizer, llvmpipe) is left to Mesa: one
+# rasterizer thread per core.  On software GL that roughly halves a frame's wall time
+# on 2 cores (the issue's 20 fps at 5,000 units needs it).  The core's share is kept
+# by the flat-out frame pacing, which counts the rasterizer threads' CPU time with
+# the GUI thread's (_cputime.DrawClock).  LP_NUM_THREADS=0 (rasterize in the GUI
+# thread) still works when set in the environment; hardware OpenGL ignores it.
 
 _MISSING = []
 for _mod in ("PyQt5", "pyvista", "pyvistaqt", "pyqtgraph"):

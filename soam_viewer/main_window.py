@@ -22,6 +22,7 @@ from soam_core.export import ExportError, atomic_write_text
 from soam_core.io import INPUT_EXTENSIONS
 
 from . import _assets
+from ._cputime import DrawClock
 from ._polydata import projection_modes
 from .controller import MAX_SPEED, SPEEDS, Frame, RunController
 from .export import MovieRecorder, save_network_file, write_png, write_qimage
@@ -80,7 +81,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self._drawn: Frame | None = None
         self._topology = None  # (signals, Topology) last known
         self._last_chart = 0.0
-        # flat-out pacing: GUI-thread CPU time and wall time at the last drawn frame
+        # flat-out pacing: drawing CPU time (the GUI thread + the software rasterizer's
+        # threads, if any) and wall time at the last drawn frame
+        self._draw_clock = DrawClock()
         self._draw_mark = (0.0, 0.0)
         self._closing = False
         self.recorder: MovieRecorder | None = None
@@ -603,9 +606,10 @@ class MainWindow(QtWidgets.QMainWindow):
         return c.speed == MAX_SPEED and c.playing
 
     def _may_draw(self, now: float) -> bool:
-        """While the core runs flat out, draw only if the GUI thread's CPU time since
-        the previous drawn frame (its render, the compositing, chart, widgets) is
-        within ``flat_out_cpu_share`` of the wall time, and at most ``flat_out_fps``."""
+        """While the core runs flat out, draw only if the CPU time spent drawing since
+        the previous drawn frame (the GUI thread's render, compositing, chart and
+        widgets, plus llvmpipe's rasterizer threads) is within ``flat_out_cpu_share``
+        of the wall time, and at most ``flat_out_fps``."""
         if not self._flat_out():
             return True
         cpu0, t0 = self._draw_mark
@@ -613,7 +617,7 @@ class MainWindow(QtWidgets.QMainWindow):
         if elapsed < 1.0 / max(0.1, self.settings.flat_out_fps):
             return False
         share = self.settings.flat_out_cpu_share
-        return share >= 1 or time.thread_time() - cpu0 <= share * elapsed
+        return share >= 1 or self._draw_clock.clock() - cpu0 <= share * elapsed
 
     def _on_frame_tick(self):
         c = self.controller
@@ -631,7 +635,7 @@ class MainWindow(QtWidgets.QMainWindow):
                 self.chart.refresh()
                 self._last_chart = now
             return
-        self._draw_mark = (time.thread_time(), now)
+        self._draw_mark = (self._draw_clock.clock(), now)
         self._drawn = f
         if f.topology is not None:
             self._topology = (f.snapshot.signals, f.topology)

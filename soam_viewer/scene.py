@@ -2,9 +2,12 @@
 
 Only the GUI thread calls into this module.  Each frame swaps the points,
 cells and state scalars of persistent PolyData objects and renders once;
-actors are created once per input.  Unit colours are categorical (fixed
-lookup table over the 8 states), so the colour of a state never shifts as
-states appear and disappear.
+actors are created once per input.  The units, edges and triangles share one
+``vtkPoints`` whose data is the frame's float32 array itself (no copy); the
+vertex, line and triangle cell arrays are built with numpy in one go, and only
+when the snapshot's unit count, edges or triangles changed.  Unit colours are
+categorical (fixed lookup table over the 8 states), so the colour of a state
+never shifts as states appear and disappear.
 """
 
 from __future__ import annotations
@@ -13,6 +16,9 @@ import numpy as np
 import pyvista as pv
 from pyvistaqt import QtInteractor
 from qtpy import QtCore, QtWidgets
+from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+from vtkmodules.vtkCommonCore import vtkPoints
+from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkMapper, vtkPointPicker
 
 from soam_core import UnitState
@@ -41,6 +47,21 @@ def take_dropped_file(event) -> str | None:
             event.acceptProposedAction()
             return u.toLocalFile()
     return None
+
+
+def _cells(conn: np.ndarray, k: int) -> tuple[vtkCellArray, tuple]:
+    """A vtkCellArray of cells of ``k`` points each, on numpy buffers (no copy).
+    Returns the cell array and the numpy arrays VTK reads (keep them alive)."""
+    conn = np.ascontiguousarray(conn, dtype=np.int64).ravel()
+    offsets = np.arange(0, conn.size + 1, k, dtype=np.int64)
+    ca = vtkCellArray()
+    ca.SetData(numpy_to_vtkIdTypeArray(offsets, deep=False),
+               numpy_to_vtkIdTypeArray(conn, deep=False))
+    return ca, (offsets, conn)
+
+
+def _same(a, b) -> bool:
+    return a is b or (b is not None and a.shape == b.shape and np.array_equal(a, b))
 
 
 class _Interactor(QtInteractor):
@@ -74,6 +95,11 @@ class SceneView(QtWidgets.QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         self.plotter = _Interactor(self, auto_update=False,
                                    multi_samples=self.settings.multi_samples)
+        # A native window for the 3D view: Qt then composites (clears, textures, swaps)
+        # only this widget's window per frame instead of the whole top-level window,
+        # which on software GL saved ~10-15 ms a frame; the other widgets repaint
+        # through the ordinary raster path when they change.
+        self.plotter.setAttribute(QtCore.Qt.WA_NativeWindow)
         self.plotter.setAcceptDrops(True)
         self.plotter.file_dropped.connect(self.file_dropped)
         lay.addWidget(self.plotter)
@@ -91,6 +117,11 @@ class SceneView(QtWidgets.QWidget):
         self._selected_pos: np.ndarray | None = None
         self._meshes: dict[str, pv.PolyData] = {}
         self._actors: dict[str, object] = {}
+        # units/edges/faces share these points; the numpy arrays VTK reads are kept
+        # in _keep, and the topology last set per layer in _topo
+        self._points = vtkPoints()
+        self._keep: dict[str, object] = {}
+        self._topo: dict[str, object] = {}
         self._legend = None
         self._press_pos = None
         self._picker = vtkPointPicker()
@@ -135,6 +166,9 @@ class SceneView(QtWidgets.QWidget):
         self._actors["sel"] = pl.add_mesh(m, color="white", point_size=2.2 * s.point_size,
                                           render_points_as_spheres=True, name="sel",
                                           pickable=False)
+        for k in ("units", "edges", "faces"):
+            self._meshes[k].SetPoints(self._points)
+        self._set_points(empty)
         self._picker.AddPickList(self._actors["units"])
         self._caption = pl.add_text("", position="lower_left", font_size=9, color="white",
                                     name="caption")
@@ -166,8 +200,7 @@ class SceneView(QtWidgets.QWidget):
         self._input_points = pts
         self.projection = P.make_projection(mode, source.ambient_dim, pts)
         self._update_input()
-        for k in ("faces", "edges", "units"):
-            self._meshes[k].copy_from(P.points_polydata(np.zeros((0, 3), np.float32)))
+        self._clear_network()
         self._update_caption()
         self.reset_camera()
 
@@ -208,14 +241,65 @@ class SceneView(QtWidgets.QWidget):
 
     def _update_network(self, snap) -> None:
         X = self.projection(snap.positions) if self.projection else snap.positions[:, :3]
-        st = np.asarray(snap.states, dtype=np.uint8)
-        self._meshes["units"].copy_from(P.points_polydata(X, st), deep=False)
+        X = self._set_points(X)
+        n = len(X)
+        st = np.ascontiguousarray(snap.states, dtype=np.uint8)
+        if self._topo.get("units") != n:
+            self._set_cells("units", np.arange(n, dtype=np.int64), 1)
+            self._topo["units"] = n
+        self._set_states(st)
         if self._actors["edges"].GetVisibility():
-            self._meshes["edges"].copy_from(P.edges_polydata(X, snap.edges), deep=False)
+            self._set_topology("edges", snap.edges, 2)
         if self._actors["faces"].GetVisibility():
-            self._meshes["faces"].copy_from(P.faces_polydata(X, snap.triangles), deep=False)
+            self._set_topology("faces", snap.triangles, 3)
         if self.selected >= 0:
             self._track_selection(snap, X)
+
+    def _set_points(self, X) -> np.ndarray:
+        """Make ``X`` (float32, (n, 3)) the shared points of units, edges and faces."""
+        X = np.ascontiguousarray(X, dtype=np.float32).reshape(-1, 3)
+        self._points.SetData(numpy_to_vtk(X, deep=False))
+        self._keep["points"] = X
+        self._points.Modified()
+        return X
+
+    def _set_states(self, st: np.ndarray) -> None:
+        """The units' ``state`` scalars (uint8, mapped through the 8-colour table)."""
+        arr = numpy_to_vtk(st, deep=False)
+        arr.SetName("state")
+        self._keep["state"] = st
+        pd = self._meshes["units"].GetPointData()
+        pd.AddArray(arr)
+        pd.SetActiveScalars("state")
+        self._meshes["units"].Modified()
+
+    def _set_cells(self, layer: str, conn: np.ndarray, k: int) -> None:
+        ca, self._keep[layer] = _cells(conn, k)
+        m = self._meshes[layer]
+        if k == 1:
+            m.SetVerts(ca)
+        elif k == 2:
+            m.SetLines(ca)
+        else:
+            m.SetPolys(ca)
+
+    def _set_topology(self, layer: str, cells: np.ndarray, k: int) -> None:
+        """Rebuild a layer's cells only when they differ from the drawn ones; the
+        mesh is marked modified either way, since its (shared) points moved."""
+        cells = np.asarray(cells).reshape(-1, k)
+        if not _same(cells, self._topo.get(layer)):
+            self._set_cells(layer, cells, k)
+            self._topo[layer] = cells
+        self._meshes[layer].Modified()
+
+    def _clear_network(self) -> None:
+        self._set_points(np.zeros((0, 3), np.float32))
+        for layer, k in (("units", 1), ("edges", 2), ("faces", 3)):
+            self._set_cells(layer, np.zeros(0, np.int64), k)
+            self._topo.pop(layer, None)
+        self._set_states(np.zeros(0, np.uint8))
+        for k in ("edges", "faces"):
+            self._meshes[k].Modified()
 
     def render(self) -> None:
         if self._closed:

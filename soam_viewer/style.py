@@ -61,10 +61,10 @@ class ViewSettings:
     show_input: bool = False
     show_legend: bool = True
     max_fps: float = 30.0
-    #: while the core runs flat out (speed "max"), the GUI thread uses at most this
-    #: fraction of one core (drawing, compositing, chart; with LP_NUM_THREADS=0 the
-    #: software rasterizer runs in the GUI thread, so this counts it too), leaving
-    #: the CPU to the core on small machines and software GL ...
+    #: while the core runs flat out (speed "max"), drawing uses at most this fraction
+    #: of one core (the GUI thread's drawing, compositing and chart, plus the software
+    #: rasterizer's threads on Mesa llvmpipe), leaving the CPU to the core on small
+    #: machines and software GL ...
     flat_out_cpu_share: float = 0.12
     #: ... and draws at most this many frames a second
     flat_out_fps: float = 20.0

@@ -12,7 +12,6 @@ import weakref
 import pytest
 
 os.environ.setdefault("QT_API", "pyqt5")
-os.environ.setdefault("LP_NUM_THREADS", "0")  # as soam_viewer sets it (before any GL context)
 if "XDG_RUNTIME_DIR" not in os.environ:
     _rt = tempfile.mkdtemp(prefix="xdg-")
     os.chmod(_rt, 0o700)
