@@ -269,7 +269,9 @@ def main(argv=None):
     if not args.skip_render:
         kind = "square points" if args.square_points else "spheres"
         print("## render: frames drawn per second and snapshot latency "
-              f"(real window 1280x860, MSAA off, units as {kind} + edges + opaque triangles)")
+              f"(real window 1280x860, MSAA off, units as {kind} + edges + opaque triangles; "
+              f"the default level of detail: flat points, 1 px edges and a plain background "
+              f"above {ViewSettings.fast_draw_units:,} units)")
         bench_render(app, MainWindow, [int(s) for s in args.sizes.split(",")], args.seconds,
                      spheres=not args.square_points)
     if not args.skip_core:

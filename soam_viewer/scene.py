@@ -243,6 +243,7 @@ class SceneView(QtWidgets.QWidget):
         X = self.projection(snap.positions) if self.projection else snap.positions[:, :3]
         X = self._set_points(X)
         n = len(X)
+        self._set_detail(n)
         st = np.ascontiguousarray(snap.states, dtype=np.uint8)
         if self._topo.get("units") != n:
             self._set_cells("units", np.arange(n, dtype=np.int64), 1)
@@ -333,8 +334,35 @@ class SceneView(QtWidgets.QWidget):
 
     def set_points_as_spheres(self, on: bool) -> None:
         self.settings.points_as_spheres = bool(on)
-        self._actors["units"].GetProperty().SetRenderPointsAsSpheres(bool(on))
+        self._apply_detail()
         self.render()
+
+    def set_fast_draw_units(self, n: int) -> None:
+        """Level of detail: draw flat points and 1 px edges above ``n`` units (0: never)."""
+        self.settings.fast_draw_units = max(0, int(n))
+        if self.frame is not None:
+            self._set_detail(self.frame.snapshot.n_units)
+        self.render()
+
+    @property
+    def fast_drawing(self) -> bool:
+        return bool(getattr(self, "_fast", False))
+
+    def _set_detail(self, n_units: int) -> None:
+        lim = self.settings.fast_draw_units
+        fast = lim > 0 and n_units > lim
+        if fast != self.fast_drawing or not hasattr(self, "_fast"):
+            self._fast = fast
+            self._apply_detail()
+
+    def _apply_detail(self) -> None:
+        s = self.settings
+        fast = self.fast_drawing
+        self._actors["units"].GetProperty().SetRenderPointsAsSpheres(
+            bool(s.points_as_spheres and not fast))
+        self._actors["edges"].GetProperty().SetLineWidth(1.0 if fast else float(s.line_width))
+        # the gradient background costs llvmpipe a full-window pass each frame
+        self.plotter.renderer.SetGradientBackground(not fast)
 
     # ------------------------------------------------------------------ camera
     def reset_camera(self) -> None:

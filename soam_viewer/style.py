@@ -52,6 +52,10 @@ class ViewSettings:
     point_size: float = 9.0
     points_as_spheres: bool = True
     line_width: float = 1.5
+    #: level of detail: above this many units, units are drawn as flat points and
+    #: edges 1 px wide (on software GL sphere points and wide lines cost about a
+    #: third of a frame at 5,000 units); 0 draws full detail at any size
+    fast_draw_units: int = 3000
     face_opacity: float = 1.0
     input_point_size: float = 2.0
     max_input_points: int = 20000

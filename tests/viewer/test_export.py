@@ -133,3 +133,26 @@ def test_chart_decimates_but_keeps_start():
     assert len(c.signals) <= 100
     assert c.signals[0] == 10 and c.signals[-1] == 10000
     assert np.all(np.diff(c.signals) > 0)
+
+
+def test_fast_drawing_above_the_unit_threshold_keeps_state_colours(make_window, qtbot, tmp_path):
+    """Level of detail: above ``fast_draw_units`` units are flat points, edges 1 px and
+    the background plain, and the picture still shows the state colours."""
+    w = make_window(None, speed=MAX_SPEED)
+    wait_result(qtbot, w)
+    qtbot.waitUntil(lambda: w.scene.frame is not None, timeout=5000)
+    n = w.scene.frame.snapshot.n_units
+    units = w.scene._actors["units"].GetProperty()
+    edges = w.scene._actors["edges"].GetProperty()
+    assert not w.scene.fast_drawing and units.GetRenderPointsAsSpheres()
+    w.scene.set_fast_draw_units(n - 1)  # the network is now "large"
+    assert w.scene.fast_drawing
+    assert not units.GetRenderPointsAsSpheres() and edges.GetLineWidth() == 1.0
+    assert not w.scene.plotter.renderer.GetGradientBackground()
+    w.scene.set_legend_visible(False)
+    img = iio.imread(w.save_screenshot(tmp_path / "fast.png"))
+    assert _reddish(img) > 300
+    w.scene.set_fast_draw_units(0)  # never: full detail at any size
+    assert not w.scene.fast_drawing and units.GetRenderPointsAsSpheres()
+    assert edges.GetLineWidth() == w.scene.settings.line_width
+    assert w.scene.plotter.renderer.GetGradientBackground()
