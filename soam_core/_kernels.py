@@ -112,14 +112,6 @@ def _hash_end(hv, mask):
     return hv & mask
 
 
-@njit(cache=True, nogil=True)
-def _cell_hash(cell, mask):
-    hv = np.int64(HASH_SEED)
-    for i in range(cell.shape[0]):
-        hv = _hash_step(hv, cell[i])
-    return _hash_end(hv, mask)
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _bucket_of(P, u, h, mask):
     # bucket of the point P[u]
@@ -164,7 +156,6 @@ def grid_rebuild(pos, alive, hiwater, h, head, nxt, prv, bucket):
     prv[:] = -1
     bucket[:] = -1
     mask = head.shape[0] - 1
-    cell = np.zeros(pos.shape[1], dtype=np.int64)
     for u in range(hiwater):
         if alive[u]:
             bk = _bucket_of(pos, u, h, mask)
@@ -827,22 +818,9 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                 pos[j, i] += g * (X[k, i] - pos[j, i])
                 hv = _hash_step(hv, np.int64(np.floor(pos[j, i] / h)))
             bk = _hash_end(hv, mask)
-            if bk != bucket[j]:  # _grid_unlink + _grid_link, written out
-                pa = prv[j]
-                pb = nxt[j]
-                if pa >= 0:
-                    nxt[pa] = pb
-                else:
-                    head[bucket[j]] = pb
-                if pb >= 0:
-                    prv[pb] = pa
-                first = head[bk]
-                nxt[j] = first
-                prv[j] = -1
-                if first >= 0:
-                    prv[first] = j
-                head[bk] = j
-                bucket[j] = bk
+            if bk != bucket[j]:  # rare: only then the helpers' refcount cost is paid
+                _grid_unlink(j, head, nxt, prv, bucket)
+                _grid_link(j, bk, head, nxt, prv, bucket)
         last_win[b] = tick
         if use_nrm > -1.0:
             for i in range(d):
