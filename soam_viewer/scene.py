@@ -122,6 +122,7 @@ class SceneView(QtWidgets.QWidget):
         self._points = vtkPoints()
         self._keep: dict[str, object] = {}
         self._topo: dict[str, object] = {}
+        self._fast: bool | None = None  # level of detail in force (None: not applied yet)
         self._legend = None
         self._press_pos = None
         self._picker = vtkPointPicker()
@@ -346,12 +347,12 @@ class SceneView(QtWidgets.QWidget):
 
     @property
     def fast_drawing(self) -> bool:
-        return bool(getattr(self, "_fast", False))
+        return bool(self._fast)
 
     def _set_detail(self, n_units: int) -> None:
         lim = self.settings.fast_draw_units
         fast = lim > 0 and n_units > lim
-        if fast != self.fast_drawing or not hasattr(self, "_fast"):
+        if fast != self._fast:
             self._fast = fast
             self._apply_detail()
 
