@@ -102,19 +102,24 @@ class SOAM:
         """Grow a new network on the finite sample ``X`` ((n, d) float).
 
         Signals are drawn from ``X`` uniformly with replacement (the paper's
-        protocol) until all units are stable (and held for
-        ``params.convergence_hold`` signals) or ``max_signals`` were used.
+        protocol), moved in the tangent plane by ``params.sample_jitter``
+        times the local spacing (0 = the points themselves; see
+        :class:`~soam_core.sources.PointSetSource`), until all units are
+        stable (and held for ``params.convergence_hold`` signals) or
+        ``max_signals`` were used.
         """
+        from .sources import PointSetSource
+
         self.reset()
         X = self._check_X(X, first=True)
-        Xw = self._to_working(X)
-        L = None if lfs is None else np.asarray(lfs, dtype=np.float64)
+        p = self.params_
+        src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False)
         rng = self._rng()
         done = 0
         while done < max_signals:
             m = min(batch, max_signals - done)
-            idx = rng.integers(0, len(Xw), size=m)
-            self._feed(Xw[idx], None if L is None else L[idx], stop_on_convergence=True)
+            Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter)
+            self._feed(Xs, L, stop_on_convergence=True, S=S)
             done += m
             if self.converged_:
                 break
@@ -298,6 +303,11 @@ class SOAM:
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
 
         return fp, ip
+
+    @property
+    def params_(self) -> SOAMParams:
+        """The parameters in force (``params``, or the defaults when it is None)."""
+        return getattr(self, "_p", None) or self.params or SOAMParams()
 
     @property
     def r_min_(self) -> float:

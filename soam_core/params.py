@@ -66,6 +66,12 @@ class SOAMParams:
                               "If > 0 and the input is a finite sample, a winner's threshold "
                               "never drops below c_loc times the local sample spacing at the "
                               "signal (radius of its 6 nearest samples) (0 = off).")
+    sample_jitter: float = _num(1.0, 0.0, 10.0, "c_j",
+                                "Point clouds: each drawn sample is moved by a random offset in "
+                                "its tangent plane, uniform in a disk of radius c_j times its "
+                                "local spacing, so that a sparse sample still witnesses every "
+                                "edge (0 = the samples themselves, the paper's protocol; mesh "
+                                "vertices are always drawn as they are).")
     lfs_factor: float = _num(0.0, 0.0, 100.0, "c_lfs",
                              "If > 0, a unit's insertion threshold is capped by c_lfs times the "
                              "local feature size at the signal (0 = off, one global R).")
@@ -208,10 +214,11 @@ PRESETS: dict[str, SOAMParams] = {
     "default": SOAMParams(),
     # [P09] §V.C exactly: one parameter set for all the paper's experiments.
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
-                        normal_min_cos=-1.0),
+                        normal_min_cos=-1.0, sample_jitter=0.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
-                        face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0),
+                        face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
+                        sample_jitter=0.0),
 }
 
 

@@ -189,7 +189,7 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
          stop_on_convergence: bool = False) -> SOAM:
     """Draw ``n`` signals from ``source`` with ``rng`` and feed them to ``model``,
     with everything the source knows about them (LFS, spacing, normals)."""
-    X, L, S, N = source.sample_full(n, rng)
+    X, L, S, N = source.sample_full(n, rng, jitter=model.params_.sample_jitter)
     return model.partial_fit(X, lfs=L, spacing=S, normals=N,
                              stop_on_convergence=stop_on_convergence)
 

@@ -67,12 +67,15 @@ class Source:
         size at each ((n,) float, ``inf`` where unknown)."""
         raise NotImplementedError
 
-    def sample_full(self, n: int, rng: np.random.Generator):
+    def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0):
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
         fresh points, which bounds nothing); ``normals`` the surface normal
-        (rows of zeros where unknown).  Uses ``rng`` exactly as ``sample``.
+        (rows of zeros where unknown).  ``jitter`` (the parameter
+        ``sample_jitter``) matters only to finite point clouds, see
+        :class:`PointSetSource`.  With ``jitter = 0`` it uses ``rng``
+        exactly as ``sample``.
         """
         X, L = self.sample(n, rng)
         return X, L, np.zeros(n), np.zeros_like(X)
@@ -97,7 +100,16 @@ def _median_nn(dist: np.ndarray) -> float:
 
 
 class PointSetSource(Source):
-    """A finite sample: signals are its points drawn uniformly with replacement."""
+    """A finite sample: signals are its points drawn uniformly with replacement.
+
+    With ``jitter = c > 0`` (``sample_jitter``) each drawn point is moved by a
+    random offset in its tangent space, uniform in a disk (a segment, for a
+    curve) of radius c times its local spacing.  The tangent space is spanned
+    by the ``dim_hint`` principal directions of the point's 8 nearest samples.
+    A sparse sample otherwise leaves edges of the network that no signal
+    witnesses, and those holes never close.  The offset stays near the surface
+    (its distance from it is of order κ·(c·h)² for curvature κ and spacing h).
+    """
 
     def __init__(self, points: np.ndarray, *, name: str = "points", dim_hint: int = 2,
                  reference: Topology | None = None, lfs: np.ndarray | None = None,
@@ -127,11 +139,37 @@ class PointSetSource(Source):
 
     normals: np.ndarray | None = None
 
-    def sample_full(self, n, rng):
+    _tangents: np.ndarray | None = None
+
+    def tangent_frames(self) -> np.ndarray:
+        """(n, dim_hint, d) orthonormal tangent directions at each point (PCA of
+        its 8 nearest samples), computed on first use."""
+        if self._tangents is None:
+            k = min(8, self.n_points - 1)
+            _, nn = cKDTree(self.points).query(self.points, k=k + 1, workers=-1)
+            Q = self.points[nn[:, 1:]] - self.points[:, None, :]
+            Q -= Q.mean(axis=1, keepdims=True)
+            _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))
+            # eigh sorts ascending: the largest dim_hint eigenvectors span the tangent
+            top = vec[:, :, ::-1][:, :, :self.dim_hint]
+            self._tangents = np.ascontiguousarray(top.transpose(0, 2, 1))
+        return self._tangents
+
+    def sample_full(self, n, rng, jitter=0.0):
         idx = rng.integers(0, self.n_points, size=n)
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
-        return self.points[idx], L, self.local_spacing[idx], N
+        X = self.points[idx]
+        if jitter > 0 and self.n_points > self.dim_hint + 1:
+            if self.dim_hint == 2:  # uniform in the disk
+                rad = np.sqrt(rng.random(n))
+                ang = rng.random(n) * (2 * np.pi)
+                uv = np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+            else:  # uniform on the segment
+                uv = rng.uniform(-1.0, 1.0, (n, 1))
+            uv *= (jitter * self.local_spacing[idx])[:, None]
+            X = X + np.einsum("nk,nkd->nd", uv, self.tangent_frames()[idx])
+        return X, L, self.local_spacing[idx], N
 
     def display_points(self, max_points=20000, seed=0):
         if self.n_points <= max_points:
@@ -164,7 +202,9 @@ class MeshSource(PointSetSource):
             self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
 
-    def sample_full(self, n, rng):
+    def sample_full(self, n, rng, jitter=0.0):
+        # a mesh's vertices are drawn as they are (the paper's protocol);
+        # sampling="surface" is the way to draw between them
         if self.sampling != "surface":
             return super().sample_full(n, rng)
         X, L, F, w = self._surface(n, rng)

@@ -38,6 +38,7 @@ _SLIDER = {
     "alpha_h": (1.01, 20.0, True),
     "r_min_spacing": (0.0, 10.0, False),
     "lfs_factor": (0.0, 10.0, False),
+    "sample_jitter": (0.0, 3.0, False),
     "inactivity_limit": (0, 500000, False),
     "max_units": (100, 200000, True),
     "convergence_hold": (0, 200000, False),

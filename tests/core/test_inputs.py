@@ -116,3 +116,68 @@ def test_mesh_formats_give_the_reference(fmt, tmp_path, data_dir):
     mesh.export(path)
     src = load_input(str(path))
     assert src.reference.euler == 0 and src.reference.genus == 1
+
+
+def _sphere_cloud(n, seed=0):
+    v = np.random.default_rng(seed).normal(size=(n, 3))
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def test_jitter_moves_samples_in_their_tangent_plane():
+    from soam_core.sources import PointSetSource
+
+    src = PointSetSource(_sphere_cloud(4000), name="sphere")
+    c = -src.offset * src.scale  # the unit sphere in working coordinates
+    rad = src.scale
+    X0, _, S0, _ = src.sample_full(5000, np.random.default_rng(3))
+    X1, _, S1, _ = src.sample_full(5000, np.random.default_rng(3), jitter=1.0)
+    np.testing.assert_array_equal(S0, S1)
+    off = X1 - X0
+    r0 = np.linalg.norm(X0 - c, axis=1)
+    assert np.allclose(r0, rad)
+    # within the disk of radius c_j * local spacing, and not a no-op
+    assert np.all(np.linalg.norm(off, axis=1) <= S0 * (1 + 1e-9))
+    assert np.median(np.linalg.norm(off, axis=1)) > 0.5 * np.median(S0)
+    # tangent: the offset is nearly orthogonal to the sphere's normal at the sample
+    nrm = (X0 - c) / r0[:, None]
+    cos = np.abs((off * nrm).sum(1)) / np.maximum(np.linalg.norm(off, axis=1), 1e-12)
+    assert np.median(cos) < 0.05
+    # so the jittered signal stays near the surface: far closer than the offset
+    dev = np.abs(np.linalg.norm(X1 - c, axis=1) - rad)
+    assert np.median(dev) < 0.1 * np.median(np.linalg.norm(off, axis=1))
+
+
+def test_jitter_on_a_curve_follows_the_curve():
+    from soam_core.sources import PointSetSource
+
+    t = np.random.default_rng(1).uniform(0, 2 * np.pi, 2000)
+    circle = np.c_[np.cos(t), np.sin(t)]
+    src = PointSetSource(circle, name="circle", dim_hint=1)
+    X0, _, S, _ = src.sample_full(3000, np.random.default_rng(2))
+    X1, _, _, _ = src.sample_full(3000, np.random.default_rng(2), jitter=1.0)
+    off = X1 - X0
+    c = -src.offset * src.scale
+    radial = (X0 - c) / np.linalg.norm(X0 - c, axis=1, keepdims=True)
+    cos = np.abs((off * radial).sum(1)) / np.maximum(np.linalg.norm(off, axis=1), 1e-12)
+    assert np.median(cos) < 0.05
+    assert np.all(np.linalg.norm(off, axis=1) <= S * (1 + 1e-9))
+
+
+def test_mesh_vertices_are_drawn_as_they_are_whatever_the_jitter(data_dir):
+    m = load_input(str(data_dir / "torus.ply"))
+    X0, *_ = m.sample_full(1000, np.random.default_rng(5))
+    X1, *_ = m.sample_full(1000, np.random.default_rng(5), jitter=1.0)
+    np.testing.assert_array_equal(X0, X1)
+    assert set(map(tuple, X0)) <= set(map(tuple, m.points))
+
+
+def test_same_seed_same_jittered_run():
+    from soam_core import run
+    from soam_core.params import preset
+    from soam_core.sources import PointSetSource
+
+    src = PointSetSource(_sphere_cloud(3000), name="sphere")
+    a = run(src, preset("default"), seed=7, max_signals=60_000)
+    b = run(src, preset("default"), seed=7, max_signals=60_000)
+    np.testing.assert_array_equal(a.snapshot.positions, b.snapshot.positions)
+    assert a.report()["params"]["sample_jitter"] == 1.0

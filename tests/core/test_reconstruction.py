@@ -84,21 +84,36 @@ def test_sample_meshes(mesh, data_dir):
     _check_homeomorphic(r, src)
 
 
-@pytest.mark.xfail(reason="known open problem (issue 2): with 3,000 of kitten's vertices the "
-                          "default density leaves ~12 samples per unit, edges go unwitnessed "
-                          "and holes never close", strict=True)
-def test_sparse_and_dense_samples_of_one_surface(data_dir):
-    """The defaults hold across sample densities: 3,000 of kitten's 40,000 vertices."""
+@pytest.mark.parametrize("n_points", [3000, 10000])
+def test_sparse_and_dense_samples_of_one_surface(data_dir, n_points):
+    """The defaults hold across sample densities: a vertex subset of kitten.ply
+    as a bare point cloud (no faces, no normals), and the full 40,000-vertex mesh."""
     import trimesh
 
-    from soam_core.sources import MeshSource
+    from soam_core.sources import PointSetSource
 
     full = load_input(str(data_dir / "kitten.ply"))
     mesh = trimesh.load(data_dir / "kitten.ply")
-    idx = np.random.default_rng(0).choice(len(mesh.vertices), 3000, replace=False)
-    from soam_core.sources import PointSetSource
-
-    sparse = PointSetSource(mesh.vertices[idx], name="kitten-3000", reference=full.reference)
+    idx = np.random.default_rng(0).choice(len(mesh.vertices), n_points, replace=False)
+    sparse = PointSetSource(mesh.vertices[idx], name=f"kitten-{n_points}",
+                            reference=full.reference)
     for src in (sparse, full):
         r = run(src, preset("default"), seed=1, max_signals=10_000_000)
         _check_homeomorphic(r, src)
+
+
+def test_sparse_cloud_keeps_holes_without_the_jitter(data_dir):
+    """The paper's protocol (the samples themselves) on 3,000 of kitten's
+    vertices: edges go unwitnessed and the holes never close.  This is what
+    ``sample_jitter`` is for; if it ever converges, the default needs a rethink."""
+    import trimesh
+
+    from soam_core.sources import PointSetSource
+
+    mesh = trimesh.load(data_dir / "kitten.ply")
+    idx = np.random.default_rng(0).choice(len(mesh.vertices), 3000, replace=False)
+    src = PointSetSource(mesh.vertices[idx], name="kitten-3000")
+    r = run(src, preset("default").replace(sample_jitter=0.0), seed=1, max_signals=3_000_000)
+    assert not r.converged
+    assert r.diagnosis["symptom"] == "a"  # persistent connected units: holes
+    assert r.snapshot.counts[UnitState.CONNECTED] > 0
