@@ -12,8 +12,9 @@ from soam_core.params import preset
 
 MESHES = ["torus", "eight", "spot", "kitten", "genus3", "fertility", "bunny", "botijo",
           pytest.param("boot", marks=pytest.mark.xfail(
-              reason="known open problem (issue 2): the boot's laces and treads are thinner "
-                     "than its vertex spacing; the default run keeps holes", strict=True))]
+              reason="known open problem (issue 2): the boot's lace straps lie 0.5-2 units "
+                     "above the tongue, finer than its vertex sample supports; the default run "
+                     "keeps holes and singular units there", strict=True))]
 
 
 def _check_homeomorphic(result, source):
