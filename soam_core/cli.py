@@ -104,6 +104,8 @@ def cmd_run(args) -> int:
         d = result.diagnosis
         print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "
               f"{d['where']['centroid']})")
+        if d.get("remedy"):
+            print(f"  try: {d['remedy']}")
     return EXIT_CONVERGED if result.converged else EXIT_BUDGET
 
 

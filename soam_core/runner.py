@@ -182,7 +182,24 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
                     r_min_used=model.r_min_, history=history)
     if not converged:
         res.diagnosis = diagnose(snap, history)
+        remedy = remedy_for(res.diagnosis["symptom"], source, params)
+        if remedy:
+            res.diagnosis["remedy"] = remedy
     return res
+
+
+def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
+    """What to try next for a run that shows ``symptom``, given its input."""
+    fresh = source.n_points is None or getattr(source, "sampling", "") == "surface"
+    if symptom != "a" or fresh:
+        return None  # fresh samples: holes are not a matter of sample density
+    if getattr(source, "faces", None) is not None:
+        return ("the mesh has too few vertices for this density: draw fresh points on its "
+                "triangles with --sampling surface")
+    if params.sample_jitter == 0:
+        return "the point cloud is too sparse as it is: try --set sample_jitter=1"
+    return ("the point cloud is too sparse for this density: a coarser network "
+            "(--set R=40) or a floor on r (--set r_min_local=3) may help")
 
 
 def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,

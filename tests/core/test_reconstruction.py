@@ -118,3 +118,15 @@ def test_sparse_cloud_keeps_holes_without_the_jitter(data_dir):
     assert not r.converged
     assert r.diagnosis["symptom"] == "a"  # persistent connected units: holes
     assert r.snapshot.counts[UnitState.CONNECTED] > 0
+    assert "sample_jitter=1" in r.diagnosis["remedy"]
+
+
+def test_the_remedy_for_holes_depends_on_the_input(data_dir):
+    from soam_core.runner import remedy_for
+
+    p = preset("default")
+    mesh = load_input(str(data_dir / "torus.ply"))
+    assert "--sampling surface" in remedy_for("a", mesh, p)
+    assert remedy_for("b", mesh, p) is None  # singular units: not a density problem
+    assert remedy_for("a", load_input(str(data_dir / "torus.ply"), sampling="surface"), p) is None
+    assert remedy_for("a", load_input("sphere"), p) is None  # fresh samples
