@@ -306,8 +306,11 @@ class SOAM:
 
     @property
     def params_(self) -> SOAMParams:
-        """The parameters in force (``params``, or the defaults when it is None)."""
-        return getattr(self, "_p", None) or self.params or SOAMParams()
+        """The parameters in force: those of the running network, or, before the
+        first signal, ``params`` (the defaults when it is None)."""
+        if hasattr(self, "_st"):
+            return self._p
+        return self.params or SOAMParams()
 
     @property
     def r_min_(self) -> float:

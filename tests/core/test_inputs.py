@@ -181,3 +181,17 @@ def test_same_seed_same_jittered_run():
     b = run(src, preset("default"), seed=7, max_signals=60_000)
     np.testing.assert_array_equal(a.snapshot.positions, b.snapshot.positions)
     assert a.report()["params"]["sample_jitter"] == 1.0
+
+
+def test_fit_uses_the_parameters_set_after_a_reset():
+    from soam_core import SOAM
+    from soam_core.params import preset
+
+    X = _sphere_cloud(2000)
+    m = SOAM(preset("default"), random_state=0).fit(X, max_signals=20_000)
+    assert m.params_.sample_jitter == 1.0
+    m.reset()
+    m.set_params(params=preset("paper"))
+    assert m.params_.sample_jitter == 0.0
+    m.fit(X, max_signals=20_000)
+    assert m.params_ == preset("paper")
