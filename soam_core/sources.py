@@ -126,12 +126,14 @@ class PointSetSource(Source):
         self.points = np.ascontiguousarray((P - self.offset) * self.scale)
         self.n_points = len(P)
         self.lfs = None if lfs is None else np.asarray(lfs, dtype=np.float64) * self.scale
-        # one k-NN query gives both the median spacing and the local spacing
-        k = min(7, self.n_points)
-        d, _ = cKDTree(self.points).query(self.points, k=k, workers=-1)
+        # one k-NN query gives the median spacing, the local spacing and the
+        # neighbours the tangent frames are fitted to
+        k = min(9, self.n_points)
+        d, nn = cKDTree(self.points).query(self.points, k=k, workers=-1)
         self.spacing = _median_nn(d)
         #: per point: radius of the ball holding its 6 nearest other samples
-        self.local_spacing = np.ascontiguousarray(d[:, k - 1])
+        self.local_spacing = np.ascontiguousarray(d[:, min(7, self.n_points) - 1])
+        self._knn = nn[:, 1:]  # up to 8 nearest other samples
 
     def sample(self, n, rng):
         X, L, _, _ = self.sample_full(n, rng)
@@ -145,9 +147,7 @@ class PointSetSource(Source):
         """(n, dim_hint, d) orthonormal tangent directions at each point (PCA of
         its 8 nearest samples), computed on first use."""
         if self._tangents is None:
-            k = min(8, self.n_points - 1)
-            _, nn = cKDTree(self.points).query(self.points, k=k + 1, workers=-1)
-            Q = self.points[nn[:, 1:]] - self.points[:, None, :]
+            Q = self.points[self._knn] - self.points[:, None, :]
             Q -= Q.mean(axis=1, keepdims=True)
             _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))
             # eigh sorts ascending: the largest dim_hint eigenvectors span the tangent
