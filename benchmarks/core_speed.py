@@ -5,7 +5,8 @@ further signals are fed twice from copies of that network: once with the
 grid search (the default) and once with the brute-force linear scan, which
 is the baseline; both runs give identical networks (tests check it).  The
 figures are medians over repeats, and the ratio grid/brute is the number
-to trust on a shared, noisy machine.  Also prints memory per unit and the
+to trust on a shared, noisy machine.  Also prints memory per unit, the
+cost of the position-and-normal space on a mesh (same-process ratio), and the
 start-up time of a second process (compiled kernels come from numba's cache).
 
     python benchmarks/core_speed.py [--repeats 5] [--signals 200000]
@@ -61,6 +62,32 @@ def startup_seconds() -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def lift_cost(repeats: int, signals: int) -> None:
+    """Signals/s of a mesh network with and without the position-and-normal
+    space (normal_lift), each grown on the same mesh to about the same size."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "tests" / "data" / "kitten.ply"
+    src = load_input(str(path), sampling="surface")
+    print(f"mesh (kitten.ply, surface samples): normal_lift = 6 (default) against 0")
+    print(f"{'R':>7} {'units 6 / 0':>15} {'lift signals/s':>15} {'no lift':>10} {'ratio':>7}")
+    for R in (25.0, 8.0):
+        rates = {}
+        for lam in (6.0, 0.0):
+            m = make_model(src, preset("default").replace(R=R, normal_lift=lam), seed=0)
+            rng = np.random.default_rng(0)
+            for _ in range(30):
+                feed(m, src, 100_000, rng)
+            rates[lam] = (m, [])
+        for r in range(repeats):  # interleaved, so both see the same machine load
+            for lam in (6.0, 0.0):
+                rates[lam][1].append(rate(rates[lam][0], src, signals, False, r))
+        ratio = statistics.median([x / y for x, y in zip(rates[6.0][1], rates[0.0][1])])
+        units = f"{rates[6.0][0].n_units_:,} / {rates[0.0][0].n_units_:,}"
+        print(f"{R:>7.0f} {units:>15} {statistics.median(rates[6.0][1]):>15,.0f} "
+              f"{statistics.median(rates[0.0][1]):>10,.0f} {ratio:>7.2f}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -81,6 +108,7 @@ def main(argv=None) -> int:
         print(f"{m.n_units_:>7} {gm:>15,.0f} {bm:>16,.0f} {ratio:>8.1f}x "
               f"{state_bytes(m) / m.n_units_:>11,.0f} {str(m.converged_):>9}")
         rate_small = rate_small or gm
+    lift_cost(a.repeats, a.signals)
     print(f"second process start-up (import + cached kernels + tiny run): "
           f"{startup_seconds():.2f} s (first: {startup_seconds():.2f} s)")
     print("target: >= 500,000 signals/s at 10,000 units; start-up < 2 s")

@@ -69,7 +69,8 @@ I_BRUTE = 9
 I_STOP = 10  # stop the batch when converged (and held)
 I_ADAPT_CONN = 11  # CONNECTED winners habituate r too ([JS] ADAPT_CONNECTED)
 I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_DISK)
-N_IP = 13
+I_GRIDD = 13  # the grid hashes the first I_GRIDD coordinates (0 = all d)
+N_IP = 14
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -113,10 +114,10 @@ def _hash_end(hv, mask):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _bucket_of(P, u, h, mask):
-    # bucket of the point P[u]
+def _bucket_of(P, u, h, mask, g):
+    # bucket of the point P[u] (its first g coordinates)
     hv = np.int64(HASH_SEED)
-    for i in range(P.shape[1]):
+    for i in range(g):
         hv = _hash_step(hv, np.int64(np.floor(P[u, i] / h)))
     return _hash_end(hv, mask)
 
@@ -149,8 +150,9 @@ def _grid_unlink(u, head, nxt, prv, bucket):
 
 
 @njit(cache=True, nogil=True)
-def grid_rebuild(pos, alive, hiwater, h, head, nxt, prv, bucket):
-    """Re-insert every live unit into an empty grid of cell side ``h``."""
+def grid_rebuild(pos, alive, hiwater, h, head, nxt, prv, bucket, g):
+    """Re-insert every live unit into an empty grid of cell side ``h`` (keyed by
+    the first ``g`` coordinates)."""
     head[:] = -1
     nxt[:] = -1
     prv[:] = -1
@@ -158,7 +160,7 @@ def grid_rebuild(pos, alive, hiwater, h, head, nxt, prv, bucket):
     mask = head.shape[0] - 1
     for u in range(hiwater):
         if alive[u]:
-            bk = _bucket_of(pos, u, h, mask)
+            bk = _bucket_of(pos, u, h, mask, g)
             _grid_link(u, bk, head, nxt, prv, bucket)
 
 
@@ -211,18 +213,21 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
     """The ``k`` (2 or 3) nearest live units of the signal ``x = X[kx]``:
     ``(i0, i1, i2, d0)``, nearest first (-1 where there are fewer units; i2
     is -1 when k == 2), d0 the squared distance to the nearest.  ``cq`` is a
-    (3, d) int64 scratch array.
+    (3, g) int64 scratch array: the grid hashes the first g coordinates (all
+    d, or the position part of a position-and-normal signal); distances use
+    all d.
 
     With ``use_nrm`` > -1, only units whose normal ``unrm[u]`` makes an angle
     of cosine at least ``use_nrm`` with the signal's normal ``NX[kx]`` compete.
 
-    Stage 0 visits the 2^d cells around the cell corner nearest to x: they
+    Stage 0 visits the 2^g cells around the cell corner nearest to x: they
     reach at least h/2 beyond x on every side, which usually holds the k
     nearest.  Stage r >= 1 visits the ring |offset|_inf == r around x's own
     cell, skipping the cells of stage 0 and every cell whose box is farther
     from x than the current k-th best, until nothing unvisited can be closer.
     """
     d = X.shape[1]
+    g = cq.shape[1]
     if brute != 0 or nalive <= 16:
         return _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm)
     cell = cq[0]
@@ -238,7 +243,7 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
     d1 = np.inf
     d2 = np.inf
     mask = head.shape[0] - 1
-    for i in range(d):
+    for i in range(g):
         q = X[kx, i] / h
         c = np.int64(np.floor(q))
         qcell[i] = c  # x's own cell
@@ -249,11 +254,11 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
         hi_o = 1 if r == 0 else r
         if r > 0:
             n_cells = 1
-            for i in range(d):
+            for i in range(g):
                 n_cells *= 2 * r + 1
             if n_cells > 4 * nalive + 64:
                 return _nearest_brute(X, kx, pos, alive, hiwater, k, NX, unrm, use_nrm)
-        for i in range(d):
+        for i in range(g):
             off[i] = lo_o
         while True:
             dk = d2 if k == 3 else d1
@@ -261,7 +266,7 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
             on_ring = r == 0
             in_block = r > 0
             gap = 0.0
-            for i in range(d):
+            for i in range(g):
                 if r == 0:
                     c = cell[i] + off[i]
                 else:
@@ -300,17 +305,17 @@ def nearest_k(X, kx, pos, alive, hiwater, nalive, h, head, nxt, brute, k, cq, NX
                             i0, i1, i2, d0, d1, d2 = _insert3(u, sd, i0, i1, i2, d0, d1, d2)
                     u = nxt[u]
             i = 0
-            while i < d:  # odometer over [lo_o, hi_o]^d
+            while i < g:  # odometer over [lo_o, hi_o]^g
                 off[i] += 1
                 if off[i] <= hi_o:
                     break
                 off[i] = lo_o
                 i += 1
-            if i == d:
+            if i == g:
                 break
         # every unit outside the cells visited so far is at least lim away
         lim = np.inf
-        for i in range(d):
+        for i in range(g):
             lo = (cell[i] if r == 0 else qcell[i] - r) * h
             w = (2 if r == 0 else 2 * r + 1) * h
             xi = X[kx, i]
@@ -552,7 +557,7 @@ def _delete_unit(u, alive, state, counts, deg, head, nxt, prv, bucket, free, cnt
 
 @njit(cache=True, nogil=True, inline="always")
 def _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, head, nxt, prv,
-              bucket, free, cnt):
+              bucket, free, cnt, g):
     if cnt[C_NFREE] > 0:
         cnt[C_NFREE] -= 1
         v = free[cnt[C_NFREE]]
@@ -569,7 +574,7 @@ def _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, he
     alive[v] = True
     deg[v] = 0
     mask = head.shape[0] - 1
-    bk = _bucket_of(pos, v, h, mask)
+    bk = _bucket_of(pos, v, h, mask, g)
     _grid_link(v, bk, head, nxt, prv, bucket)
     cnt[C_NALIVE] += 1
     cnt[C_INSERTIONS] += 1
@@ -578,10 +583,10 @@ def _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, he
 
 @njit(cache=True, nogil=True)
 def add_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, head, nxt, prv,
-             bucket, free, cnt):
+             bucket, free, cnt, g):
     """Create an unconnected ACTIVE unit at ``p`` (used for initialisation)."""
     return _new_unit(p, R, pos, firing, thr, state, last_win, alive, counts, deg, h, head, nxt,
-                     prv, bucket, free, cnt)
+                     prv, bucket, free, cnt, g)
 
 
 @njit(cache=True, nogil=True)
@@ -659,7 +664,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     use_nrm = fp[F_NCOS]
 
     kq = 3 if (face != 0 and dim == 2) else 2
-    cq = np.zeros((3, d), dtype=np.int64)
+    gd = ip[I_GRIDD] if 0 < ip[I_GRIDD] < d else d
+    cq = np.zeros((3, gd), dtype=np.int64)
     degl = np.zeros(K, dtype=np.int64)
     parent = np.zeros(K, dtype=np.int64)
     mid = np.empty(d)
@@ -742,7 +748,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             for i in range(d):
                 mid[i] = 0.5 * (pos[b, i] + X[k, i])
             v = _new_unit(mid, R, pos, firing, thr, state, last_win, alive, counts, deg, h,
-                          head, nxt, prv, bucket, free, cnt)
+                          head, nxt, prv, bucket, free, cnt, gd)
             lt[v] = -1
             for i in range(d):
                 unrm[v, i] = NX[k, i]
@@ -816,7 +822,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             hv = np.int64(HASH_SEED)
             for i in range(d):
                 pos[j, i] += g * (X[k, i] - pos[j, i])
-                hv = _hash_step(hv, np.int64(np.floor(pos[j, i] / h)))
+                if i < gd:
+                    hv = _hash_step(hv, np.int64(np.floor(pos[j, i] / h)))
             bk = _hash_end(hv, mask)
             if bk != bucket[j]:  # rare: only then the helpers' refcount cost is paid
                 _grid_unlink(j, head, nxt, prv, bucket)

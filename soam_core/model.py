@@ -267,7 +267,7 @@ class SOAM:
         self._cell = h
         self._cell_n = n
         K.grid_rebuild(st["pos"], st["alive"], st["cnt"][K.C_HIWATER], h, st["head"],
-                       st["nxt"], st["prv"], st["bucket"])
+                       st["nxt"], st["prv"], st["bucket"], self._grid_d)
 
     def _packed_params(self):
         p = self._p
@@ -301,6 +301,7 @@ class SOAM:
         ip[K.I_BRUTE] = int(self.brute_force)
         ip[K.I_ADAPT_CONN] = int(p.adapt_connected)
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
+        ip[K.I_GRIDD] = self._grid_d
 
         return fp, ip
 
@@ -319,11 +320,35 @@ class SOAM:
         derived = getattr(self, "r_min_override", None)
         return float(max(p.r_min, derived)) if derived else p.r_min
 
+    def _lift(self, X: np.ndarray, N):
+        """``(X, N)`` in position-and-normal space when ``normal_lift`` is on:
+        each signal x with unit normal n becomes (x, λ_n n), and its normal
+        (n, 0), so the normal test still sees the surface normal."""
+        if N is None:
+            n = np.zeros_like(X)
+        else:
+            N = np.asarray(N, dtype=np.float64)
+            if N.shape != X.shape:
+                raise ValueError("lfs, spacing and normals must have one row per signal")
+            ln = np.linalg.norm(N, axis=1, keepdims=True)
+            n = np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
+        return (np.ascontiguousarray(np.hstack([X, self._p.normal_lift * n])),
+                np.ascontiguousarray(np.hstack([n, np.zeros_like(n)])))
+
     def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None, N=None) -> int:
         if not hasattr(self, "_st"):
             self._p = self.params or SOAMParams()
             if self.r_min_ >= self._p.R:
                 raise ValueError(f"derived r_min {self.r_min_:.3g} is not below R = {self._p.R}")
+        if not hasattr(self, "_st"):
+            # The network's space is fixed by its first signals: position-and-normal
+            # space if normal_lift is on and they come with normals, else the input's.
+            self._lifted = bool(self._p.normal_lift > 0 and N is not None and np.any(N))
+        if self._lifted:
+            X, N = self._lift(X, N)
+        if not hasattr(self, "_st"):
+            # the grid is keyed by the input's own coordinates (not a lifted normal part)
+            self._grid_d = min(int(self.n_features_in_), X.shape[1])
             self._allocate(X.shape[1], max(16, int(self.capacity)))
             st = self._st
             self._cell = self._p.R
@@ -331,7 +356,8 @@ class SOAM:
             for i in range(2):
                 K.add_unit(X[i], self._p.R, st["pos"], st["firing"], st["thr"], st["state"],
                            st["last_win"], st["alive"], st["counts"], st["deg"], self._cell,
-                           st["head"], st["nxt"], st["prv"], st["bucket"], st["free"], st["cnt"])
+                           st["head"], st["nxt"], st["prv"], st["bucket"], st["free"], st["cnt"],
+                           self._grid_d)
             X = X[2:]
             if L is not None:
                 L = np.asarray(L)[2:]
@@ -428,7 +454,8 @@ class SOAM:
             tris = np.zeros((0, 3), dtype=np.int32)
         c = st["cnt"]
         return Snapshot.build(
-            signals=int(c[K.C_TICK]), positions=st["pos"][idx].copy(), edges=edges,
+            signals=int(c[K.C_TICK]), positions=st["pos"][idx, :self.n_features_in_].copy(),
+            edges=edges,
             triangles=tris, states=st["state"][idx].copy(), firing=st["firing"][idx].copy(),
             thresholds=st["thr"][idx].copy(), last_win=st["last_win"][idx].copy(),
             counts=st["counts"].copy(), converged=self.converged_,

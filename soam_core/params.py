@@ -107,6 +107,15 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
+    normal_lift: float = _num(6.0, 0.0, 1000.0, "λ_n",
+                              "Mesh inputs: if > 0, units compete in position-and-normal "
+                              "space, a signal at x with unit normal n being the point "
+                              "(x, λ_n n) of R^2d, so that two parts of the surface that face "
+                              "different ways are far apart however close they lie (narrow "
+                              "grooves, sharp concave creases). Scale 256. Fixed when a "
+                              "network starts: it applies only if its first signals come with "
+                              "normals, and on such a network a new value weighs the next "
+                              "signals (0 = off).", live=False)
     normal_min_cos: float = _num(-0.5, -1.0, 1.0, "c_n",
                                  "Mesh inputs: a signal competes only among units whose normal "
                                  "(running mean of their signals' normals) makes an angle of "
@@ -214,11 +223,11 @@ PRESETS: dict[str, SOAMParams] = {
     "default": SOAMParams(),
     # [P09] §V.C exactly: one parameter set for all the paper's experiments.
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
-                        normal_min_cos=-1.0, sample_jitter=0.0),
+                        normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
-                        sample_jitter=0.0),
+                        sample_jitter=0.0, normal_lift=0.0),
 }
 
 

@@ -191,9 +191,15 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
 def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
     """What to try next for a run that shows ``symptom``, given its input."""
     fresh = source.n_points is None or getattr(source, "sampling", "") == "surface"
+    mesh = getattr(source, "faces", None) is not None
+    if symptom == "b":
+        if mesh and source.expect_manifold and params.normal_lift == 0:
+            return ("if the mesh has narrow grooves or sharp concave creases, let units "
+                    "compete by position and normal: --set normal_lift=6")
+        return None
     if symptom != "a" or fresh:
         return None  # fresh samples: holes are not a matter of sample density
-    if getattr(source, "faces", None) is not None:
+    if mesh:
         return ("the mesh has too few vertices for this density: draw fresh points on its "
                 "triangles with --sampling surface")
     if params.sample_jitter == 0:

@@ -534,12 +534,13 @@ class RunController(QtCore.QObject):
             self.worker.step()
 
     def set_params(self, params: sc.SOAMParams) -> None:
-        """New parameters: applied at the next batch, or by a reset if dim changed."""
+        """New parameters: applied at the next batch, or by a reset if dim changed
+        or the normal lift was switched on or off (both change the network's space)."""
         old = self.params
         self.params = params
         if self.worker is None:
             return
-        if params.dim != old.dim:
+        if params.dim != old.dim or (params.normal_lift > 0) != (old.normal_lift > 0):
             self.reset()
         else:
             self.worker.set_params(params)

@@ -39,6 +39,7 @@ _SLIDER = {
     "r_min_spacing": (0.0, 10.0, False),
     "lfs_factor": (0.0, 10.0, False),
     "sample_jitter": (0.0, 3.0, False),
+    "normal_lift": (0.0, 20.0, False),
     "inactivity_limit": (0, 500000, False),
     "max_units": (100, 200000, True),
     "convergence_hold": (0, 200000, False),

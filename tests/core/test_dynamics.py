@@ -46,13 +46,14 @@ def test_grid_search_matches_brute_force(rng):
         nxt = np.full(3000, -1, np.int64)
         prv = np.full(3000, -1, np.int64)
         bucket = np.full(3000, -1, np.int64)
-        K.grid_rebuild(pos, alive, 3000, h, head, nxt, prv, bucket)
-        for x in rng.uniform(-20, 276, size=(200, 4)):
-            out = [K.nearest_k(x[None, :], 0, pos, alive, 3000, int(alive.sum()), h, head, nxt,
-                               brute, 3, np.zeros((3, 4), np.int64), np.zeros((1, 4)),
-                               np.zeros((3000, 4)), -1.0)
-                   for brute in (0, 1)]
-            assert out[0] == out[1]
+        for g in (4, 2):  # all coordinates, or a grid keyed by the first two only
+            K.grid_rebuild(pos, alive, 3000, h, head, nxt, prv, bucket, g)
+            for x in rng.uniform(-20, 276, size=(200, 4)):
+                out = [K.nearest_k(x[None, :], 0, pos, alive, 3000, int(alive.sum()), h, head,
+                                   nxt, brute, 3, np.zeros((3, g), np.int64), np.zeros((1, 4)),
+                                   np.zeros((3000, 4)), -1.0)
+                       for brute in (0, 1)]
+                assert out[0] == out[1]
 
 
 def test_grid_and_brute_force_runs_are_identical(rng):

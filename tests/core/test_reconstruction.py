@@ -6,15 +6,16 @@ stable, and the same Euler characteristic and orientability (per component).
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from soam_core import UnitState, load_input, run
 from soam_core.params import preset
 
 MESHES = ["torus", "eight", "spot", "kitten", "genus3", "fertility", "bunny", "botijo",
           pytest.param("boot", marks=pytest.mark.xfail(
-              reason="known open problem (issue 2): the boot's lace straps lie 0.5-2 units "
-                     "above the tongue, finer than its vertex sample supports; the default run "
-                     "keeps holes and singular units there", strict=True))]
+              reason="known open problem (issue 2): in the boot's lace region (straps 1-2 "
+                     "units thick, sharp creases) the vertex sample is too sparse and the default "
+                     "run keeps holes and flickering singular units", strict=True))]
 
 
 def _check_homeomorphic(result, source):
@@ -127,6 +128,79 @@ def test_the_remedy_for_holes_depends_on_the_input(data_dir):
     p = preset("default")
     mesh = load_input(str(data_dir / "torus.ply"))
     assert "--sampling surface" in remedy_for("a", mesh, p)
-    assert remedy_for("b", mesh, p) is None  # singular units: not a density problem
+    # singular units on a mesh: not a density problem, but maybe a groove
+    assert remedy_for("b", mesh, p) is None  # the default lifts already
+    assert "normal_lift" in remedy_for("b", mesh, p.replace(normal_lift=0))
+    assert remedy_for("b", load_input("klein3d"), p) is None  # not a mesh
     assert remedy_for("a", load_input(str(data_dir / "torus.ply"), sampling="surface"), p) is None
     assert remedy_for("a", load_input("sphere"), p) is None  # fresh samples
+
+
+def _groove_box(path, opening_deg):
+    """A box (2 x 1 x 1) with a V-groove 0.8 deep along its length whose faces
+    meet at ``opening_deg``: a sphere (χ = 2) with a sharp concave crease."""
+    import trimesh
+
+    w = 0.8 * np.tan(np.radians(opening_deg / 2))
+    P = np.array([(0, 0), (2, 0), (2, 1), (1 + w, 1), (1, 0.2), (1 - w, 1), (0, 1)], float)
+    n = len(P)
+    V = np.vstack([np.c_[P, np.zeros(n)], np.c_[P, np.ones(n)]])
+    cap = [(4, 5, 6), (4, 6, 0), (4, 0, 1), (4, 1, 2), (4, 2, 3)]
+    F = [(a, c, b) for a, b, c in cap] + [(a + n, b + n, c + n) for a, b, c in cap]
+    for i in range(n):
+        j = (i + 1) % n
+        F += [(i, j, j + n), (i, j + n, i + n)]
+    m = trimesh.Trimesh(V, F)
+    m.fix_normals()
+    for _ in range(5):
+        m = m.subdivide()
+    m.export(path)
+    return path
+
+
+def test_a_narrow_groove_defeats_the_normal_test_but_not_the_normal_lift(tmp_path):
+    # A 20-degree V-groove: its two faces face almost opposite ways (cos -0.94),
+    # so the normal test keeps them apart, except near the crease, where the
+    # units' normals mix and the two faces' units keep trading edges.
+    src = load_input(_groove_box(str(tmp_path / "groove20.ply"), 20), sampling="surface")
+    assert src.reference.euler == 2
+    r = run(src, preset("default").replace(normal_lift=0), seed=1, max_signals=3_000_000)
+    rep = r.report()
+    assert not rep["converged"]
+    assert rep["diagnosis"]["symptom"] == "b"
+    assert "normal_lift" in rep["diagnosis"]["remedy"]
+    # In position-and-normal space the two faces are far apart at any distance.
+    for seed in (1, 2):
+        r = run(src, preset("default"), seed=seed, max_signals=10_000_000)  # lifts: λ_n = 6
+        _check_homeomorphic(r, src)
+        # the network is reported in the input's space, on the surface
+        P = r.snapshot.positions
+        assert P.shape[1] == 3
+        X, _ = src.sample(400_000, np.random.default_rng(0))
+        d, _ = cKDTree(X).query(P)
+        assert np.median(d) < 1.0  # scale 256; units at the box's edges sit a little inside
+
+
+def test_the_normal_lift_is_fixed_for_a_network_and_seeded(data_dir):
+    from soam_core.runner import feed, make_model
+
+    src = load_input(str(data_dir / "torus.ply"))
+    p = preset("default")
+    assert p.normal_lift > 0
+    runs = []
+    for _ in range(2):
+        m = make_model(src, p, seed=3)
+        feed(m, src, 100_000, np.random.default_rng(3))
+        runs.append(m.snapshot())
+    assert runs[0].positions.shape[1] == 3  # the normal part stays inside
+    assert np.array_equal(runs[0].positions, runs[1].positions)
+    assert np.array_equal(runs[0].edges, runs[1].edges)
+    assert m._st["pos"].shape[1] == 6  # inside, units live in position-and-normal space
+    m.set_params(params=p.replace(normal_lift=0))  # weighs the next signals' normals
+    feed(m, src, 1000, np.random.default_rng(4))
+    assert m._st["pos"].shape[1] == 6
+    # without normals (a built-in shape) there is nothing to lift
+    sphere = load_input("sphere")
+    m = make_model(sphere, p, seed=3)
+    feed(m, sphere, 1000, np.random.default_rng(3))
+    assert m._st["pos"].shape[1] == 3
