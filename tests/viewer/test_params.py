@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from qtpy import QtCore, QtTest
+from qtpy import QtCore, QtTest, QtWidgets
 
 import soam_core as sc
 from soam_viewer.controller import MAX_SPEED
@@ -103,3 +103,30 @@ def test_presets_and_json_round_trip(make_window, qtbot, tmp_path):
     w.save_report(rp)
     rep = json.loads(rp.read_text())
     assert rep["params"]["eta_b"] == sc.preset("paper").eta_b
+
+
+def test_switching_the_normal_lift_restarts_the_run(make_window, qtbot):
+    """normal_lift fixes the network's space when it starts, so switching it off
+    (or on) starts the run again; the new run's snapshots carry the new value."""
+    from soam_viewer import _assets
+
+    w = make_window(str(_assets.asset_path("torus.ply")), speed=200)
+    qtbot.waitUntil(lambda: frame_of(w) is not None, timeout=20000)
+    first = frame_of(w)
+    assert first.snapshot.params.normal_lift > 0
+    assert first.snapshot.positions.shape[1] == 3
+    adv = [g for g in w.params_panel.findChildren(QtWidgets.QGroupBox)
+           if g.title() == "Advanced"][0]
+    adv.setChecked(True)  # as a click on its check box: the advanced rows show
+    row = w.params_panel.rows["normal_lift"]
+    qtbot.waitUntil(row.edit.isVisible, timeout=2000)
+    row.edit.setFocus()
+    row.edit.setText("0")
+    QtTest.QTest.keyClick(row.edit, QtCore.Qt.Key_Return)
+    assert w.controller.params.normal_lift == 0
+
+    def restarted():
+        f = frame_of(w)  # None between the reset and the new run's first frame
+        return f is not None and f.run_id != first.run_id and f.snapshot.params.normal_lift == 0
+
+    qtbot.waitUntil(restarted, timeout=10000)
