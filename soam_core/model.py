@@ -131,7 +131,11 @@ class SOAM:
 
         ``lfs`` and ``spacing`` ((n,) float, working units) give the local
         feature size and the local sample spacing at each signal, and
-        ``normals`` ((n, d) float) the surface normal there, when known.
+        ``normals`` ((n, d) float) the surface normal there, when known.  If
+        ``params.normal_lift`` > 0 and the first call brings normals, the
+        units live in position-and-normal space (R^2d, see
+        :class:`~soam_core.params.SOAMParams`); snapshots still report their
+        first d coordinates.
         """
         first = not hasattr(self, "_st")
         X = self._check_X(X, first=first)
