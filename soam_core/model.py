@@ -344,7 +344,6 @@ class SOAM:
             self._p = self.params or SOAMParams()
             if self.r_min_ >= self._p.R:
                 raise ValueError(f"derived r_min {self.r_min_:.3g} is not below R = {self._p.R}")
-        if not hasattr(self, "_st"):
             # The network's space is fixed by its first signals: position-and-normal
             # space if normal_lift is on and they come with normals, else the input's.
             self._lifted = bool(self._p.normal_lift > 0 and N is not None and np.any(N))
