@@ -69,7 +69,7 @@ def lift_cost(repeats: int, signals: int) -> None:
 
     path = Path(__file__).resolve().parent.parent / "tests" / "data" / "kitten.ply"
     src = load_input(str(path), sampling="surface")
-    print(f"mesh (kitten.ply, surface samples): normal_lift = 6 (default) against 0")
+    print("mesh (kitten.ply, surface samples): normal_lift = 6 (default) against 0")
     print(f"{'R':>7} {'units 6 / 0':>15} {'lift signals/s':>15} {'no lift':>10} {'ratio':>7}")
     for R in (25.0, 8.0):
         rates = {}

@@ -331,27 +331,31 @@ class SOAM:
         if N is None:
             n = np.zeros_like(X)
         else:
-            N = np.asarray(N, dtype=np.float64)
-            if N.shape != X.shape:
-                raise ValueError("lfs, spacing and normals must have one row per signal")
             ln = np.linalg.norm(N, axis=1, keepdims=True)
             n = np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
         return (np.ascontiguousarray(np.hstack([X, self._p.normal_lift * n])),
                 np.ascontiguousarray(np.hstack([n, np.zeros_like(n)])))
 
     def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None, N=None) -> int:
-        if not hasattr(self, "_st"):
+        if N is not None:
+            N = np.asarray(N, dtype=np.float64)
+            if N.shape != X.shape:
+                raise ValueError("lfs, spacing and normals must have one row per signal")
+        first = not hasattr(self, "_st")
+        if first:
             self._p = self.params or SOAMParams()
             if self.r_min_ >= self._p.R:
                 raise ValueError(f"derived r_min {self.r_min_:.3g} is not below R = {self._p.R}")
             # The network's space is fixed by its first signals: position-and-normal
             # space if normal_lift is on and they come with normals, else the input's.
-            self._lifted = bool(self._p.normal_lift > 0 and N is not None and np.any(N))
-        if self._lifted:
+            lifted = bool(self._p.normal_lift > 0 and N is not None and np.any(N))
+        else:
+            lifted = self._st["pos"].shape[1] > self._grid_d
+        if lifted:
             X, N = self._lift(X, N)
-        if not hasattr(self, "_st"):
+        if first:
             # the grid is keyed by the input's own coordinates (not a lifted normal part)
-            self._grid_d = min(int(self.n_features_in_), X.shape[1])
+            self._grid_d = int(self.n_features_in_)
             self._allocate(X.shape[1], max(16, int(self.capacity)))
             st = self._st
             self._cell = self._p.R
