@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 from .export import ExportError, atomic_open, atomic_write_text
-from .io import INPUT_EXTENSIONS, InputError, load_input
+from .io import INPUT_EXTENSIONS, SAMPLINGS, InputError, load_input
 from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 
@@ -835,8 +835,9 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                         "soam installed and see the input files")
     p.add_argument("--out", default="bench_out", metavar="DIR",
                    help="output folder (created; default: bench_out)")
-    p.add_argument("--sampling", default="vertices", choices=("vertices", "surface"),
-                   help="draw mesh vertices (the paper's protocol) or points on the faces")
+    p.add_argument("--sampling", default="vertices", choices=SAMPLINGS,
+                   help="draw mesh vertices (the paper's protocol), points on the faces, or "
+                        "the vertices as a bare point cloud (no faces, no normals)")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 1 also if a run did not converge or is not "
                         "homeomorphic to its input")

@@ -1,7 +1,7 @@
 """The ``soam`` command line: headless runs, the built-in shapes, batch benchmarks.
 
     soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--max-signals N]
-                   [--sampling vertices|surface] [--out FILE] [--report FILE.json]
+                   [--sampling vertices|surface|cloud] [--out FILE] [--report FILE.json]
     soam shapes
     soam bench INPUTS... (see ``soam bench --help``)
 
@@ -17,7 +17,7 @@ import sys
 import time
 
 from .export import ExportError, atomic_write_text
-from .io import InputError, check_dim, load_input
+from .io import SAMPLINGS, InputError, check_dim, load_input
 from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 from .states import STATE_NAMES
@@ -138,9 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     r.add_argument("--max-signals", type=lambda s: int(float(s)), default=5_000_000,
                    help="signal budget (default: %(default)s)")
-    r.add_argument("--sampling", choices=("vertices", "surface"), default="vertices",
-                   help="meshes: draw the vertices (the paper's protocol) or fresh points on "
-                   "the triangles")
+    r.add_argument("--sampling", choices=SAMPLINGS, default="vertices",
+                   help="meshes: draw the vertices (the paper's protocol), fresh points on "
+                   "the triangles, or the vertices as a bare point cloud (no faces, no normals)")
     r.add_argument("--out", metavar="FILE", help="write the network (.ply with states, .obj)")
     r.add_argument("--report", metavar="FILE.json", help="write the JSON report")
     r.set_defaults(func=cmd_run)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .sources import SHAPES, MeshSource, PointSetSource, Source, make_shape
+from .topology import analyse
 
 __all__ = ["InputError", "load_input", "MESH_EXTENSIONS", "CLOUD_EXTENSIONS",
            "INPUT_EXTENSIONS", "read_points_text", "check_dim"]
@@ -21,6 +22,8 @@ __all__ = ["InputError", "load_input", "MESH_EXTENSIONS", "CLOUD_EXTENSIONS",
 MESH_EXTENSIONS = (".ply", ".obj", ".off", ".stl")
 CLOUD_EXTENSIONS = (".xyz", ".txt", ".csv", ".npy")
 INPUT_EXTENSIONS = MESH_EXTENSIONS + CLOUD_EXTENSIONS
+#: How a mesh's signals are drawn (``--sampling``).
+SAMPLINGS = ("vertices", "surface", "cloud")
 MIN_POINTS = 4
 
 
@@ -126,9 +129,11 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
     spec : str
         Path to a mesh (.ply .obj .off .stl) or point cloud (.xyz .txt .csv
         .npy), or a name from :data:`soam_core.sources.SHAPES`.
-    sampling : {"vertices", "surface"}
-        For meshes: draw the vertices (default, the paper's protocol) or
-        fresh area-uniform points on the triangles.
+    sampling : {"vertices", "surface", "cloud"}
+        For meshes: draw the vertices (default, the paper's protocol), fresh
+        area-uniform points on the triangles, or the vertices as a bare point
+        cloud (no faces, no normals: how a scan arrives; the mesh's own
+        topology is still the reference the result is compared with).
     dim : 1, 2 or None
         The manifold dimension the run will assume; checked against the
         space's dimension.
@@ -136,8 +141,9 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
         Estimate the local feature size of finite samples (used when the
         parameters' ``lfs_factor`` is positive).
     """
-    if sampling not in ("vertices", "surface"):
-        raise InputError(f"unknown sampling {sampling!r}: use 'vertices' or 'surface'")
+    if sampling not in SAMPLINGS:
+        raise InputError(f"unknown sampling {sampling!r}: use one of "
+                         f"{', '.join(map(repr, SAMPLINGS))}")
     if dim is not None and dim not in (1, 2):
         raise InputError(f"dimension {dim} is not supported: use 1 (curve) or 2 (surface)")
     name = str(spec)
@@ -181,7 +187,7 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
     if faces is not None and sampling == "surface" and P.shape[1] != 3:
         raise InputError(f"{name}: surface sampling needs a mesh in R^3")
     lfs_values = None
-    if lfs and faces is not None and P.shape[1] == 3:
+    if lfs and faces is not None and P.shape[1] == 3 and sampling != "cloud":
         from .lfs import mesh_local_feature_size
 
         lfs_values = mesh_local_feature_size(P, faces)
@@ -189,7 +195,11 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
     if faces is not None:
         if faces.max() >= len(P) or faces.min() < 0:
             raise InputError(f"{name}: a face refers to a vertex that does not exist")
-        src = MeshSource(P, faces, name=stem, sampling=sampling, lfs=lfs_values)
+        if sampling == "cloud":
+            ref = analyse(len(P), np.zeros((0, 2), np.int64), faces, 2)
+            src = PointSetSource(P, name=stem, dim_hint=2, reference=ref)
+        else:
+            src = MeshSource(P, faces, name=stem, sampling=sampling, lfs=lfs_values)
     else:
         if sampling == "surface":
             raise InputError(f"{name}: surface sampling needs a mesh with faces")
