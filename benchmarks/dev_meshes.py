@@ -1,0 +1,182 @@
+"""The development benchmark: every mesh of a catalogue, in three modes, with the defaults.
+
+    python benchmarks/dev_meshes.py [--meshes ../shared/meshes] [--modes vertices,surface,cloud]
+                                    [--seeds 3] [--max-signals 10000000] [--workers N]
+                                    [--only NAME,NAME] [--set NAME=VALUE ...] [--out DIR]
+
+It reads the folder's ``catalogue.json`` (name, genus, χ, vertices, vertex_area_spread per mesh)
+and runs each (mesh, mode, seed) as one ``soam bench`` job:
+
+* ``vertices`` – the mesh's vertices are the finite sample (the default of ``soam run``);
+* ``surface``  – fresh points on the triangles (``--sampling surface``);
+* ``cloud``    – the same vertices as a bare point cloud: no faces, no normals, how a scan
+  arrives (``--sampling cloud``), judged by the mesh's own χ and orientability.
+
+It prints a progress line, then a table per mesh and the overall rates per mode: runs
+homeomorphic to the input, and *false certificates* (runs that report convergence with a χ or
+an orientability other than the input's).  ``--out`` gets ``results.csv``, ``results.json`` and
+``table.md`` (the table the README quotes), rewritten as jobs finish.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from soam_core.bench import Job, make_jobs, parse_sets, run_local  # noqa: E402
+from soam_core.export import atomic_write_text  # noqa: E402
+from soam_core.params import preset  # noqa: E402
+
+MODES = ("vertices", "surface", "cloud")
+COLUMNS = ("mesh", "mode", "seed", "status", "converged", "homeomorphic", "signals", "units",
+           "euler", "orientable", "ref_euler", "ref_orientable", "symptom", "seconds", "reason")
+
+
+def load_catalogue(folder: Path, only: list[str] | None) -> list[dict]:
+    cat_path = folder / "catalogue.json"
+    if cat_path.exists():
+        cat = json.loads(cat_path.read_text())
+    else:  # a folder without a catalogue: every .ply in it
+        cat = [{"name": p.stem} for p in sorted(folder.glob("*.ply"))]
+    if only:
+        cat = [c for c in cat if c["name"] in only]
+    missing = [c["name"] for c in cat if not (folder / f"{c['name']}.ply").exists()]
+    if missing:
+        raise SystemExit(f"dev_meshes: {folder}: no .ply for {', '.join(missing)}")
+    return cat
+
+
+def _median(v):
+    v = [x for x in v if x is not None]
+    return statistics.median(v) if v else None
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        v = int(round(v))
+    return f"{v:,}"
+
+
+def is_false_certificate(row: dict) -> bool:
+    """Converged, yet its χ or orientability is not the input's."""
+    return bool(row.get("converged")) and (row.get("euler") != row.get("ref_euler")
+                                           or row.get("orientable") != row.get("ref_orientable"))
+
+
+def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: int, meta: dict) -> str:
+    by = {}
+    for r in rows:
+        by.setdefault((r["mesh"], r["mode"]), []).append(r)
+    head = "| mesh | genus | χ | vertices | spread | " + " | ".join(
+        f"{m}: homeo. | {m}: median signals" for m in modes) + " |"
+    sep = "|---|---:|---:|---:|---:|" + "---:|---:|" * len(modes)
+    lines = [f"Settings: {meta['settings']}; {seeds} seed(s); budget {meta['max_signals']:,} "
+             f"signals; {meta['done']} of {meta['total']} runs done; wall {meta['wall']:.0f} s.",
+             "", head, sep]
+    for c in cat:
+        cells = [c["name"], str(c.get("genus", "")), str(c.get("euler", "")),
+                 _fmt(c.get("vertices")), f"{c.get('vertex_area_spread', '')}"]
+        for m in modes:
+            rs = by.get((c["name"], m), [])
+            ok = [r for r in rs if r.get("homeomorphic")]
+            cells.append(f"{len(ok)}/{len(rs)}" if rs else "–")
+            cells.append(_fmt(_median([r["signals"] for r in ok])))
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    for m in modes:
+        rs = [r for r in rows if r["mode"] == m]
+        if not rs:
+            continue
+        ok = sum(1 for r in rs if r.get("homeomorphic"))
+        false = [r for r in rs if is_false_certificate(r)]
+        failed = sum(1 for r in rs if r["status"] != "ok")
+        lines.append(f"- **{m}**: {ok} of {len(rs)} runs homeomorphic ({100 * ok / len(rs):.1f} %)"
+                     f"; false certificates: {len(false)}"
+                     + (" (" + ", ".join(f"{r['mesh']} seed {r['seed']} χ {r['euler']}"
+                                         for r in false) + ")" if false else "")
+                     + (f"; {failed} job(s) failed" if failed else ""))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"))
+    ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--max-signals", type=lambda s: int(float(s)), default=10_000_000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", default="", help="comma-separated mesh names")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--out", default="dev_meshes_out")
+    a = ap.parse_args(argv)
+    folder = Path(a.meshes)
+    modes = [m for m in a.modes.split(",") if m]
+    bad = [m for m in modes if m not in MODES]
+    if bad:
+        ap.error(f"unknown mode {bad[0]!r}: use {', '.join(MODES)}")
+    cat = load_catalogue(folder, [s for s in a.only.split(",") if s] or None)
+    psets = parse_sets(a.set, preset("default"))
+    if len(psets) != 1:
+        ap.error("--set takes one value per parameter here")
+    jobs: list[Job] = []
+    for m in modes:
+        js = make_jobs([str(folder / f"{c['name']}.ply") for c in cat], list(range(a.seeds)),
+                       psets, preset_name="default", max_signals=a.max_signals, sampling=m)
+        jobs.extend(js)
+    # interleave the modes and put big meshes first, so the wall time is balanced
+    size = {str(folder / f"{c['name']}.ply"): c.get("vertices", 0) for c in cat}
+    jobs.sort(key=lambda j: (-size.get(j.input, 0), j.input, j.sampling, j.seed))
+    jobs = [Job(**{**j.__dict__, "index": n, "id": f"{n + 1:04d}"}) for n, j in enumerate(jobs)]
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[dict] = []
+    t0 = time.time()
+    settings = ", ".join(f"{k}={v}" for k, v in psets[0]) or "defaults"
+    meta = {"settings": settings, "max_signals": a.max_signals, "total": len(jobs)}
+
+    def write():
+        meta.update(done=len(rows), wall=time.time() - t0)
+        text = table(rows, cat, modes, a.seeds, meta)
+        atomic_write_text(out / "table.md", text)
+        atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str))
+        with open(out / "results.csv.tmp", "w", newline="") as f:
+            w = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(rows)
+        (out / "results.csv.tmp").replace(out / "results.csv")
+        return text
+
+    def on_result(res):
+        r = res["row"]
+        r["mesh"] = Path(r["path"]).stem
+        r["mode"] = next(j.sampling for j in jobs if j.id == r["job"])
+        r.pop("counts", None)
+        r.pop("params_used", None)
+        r.pop("diagnosis", None)
+        r.pop("traceback", None)
+        rows.append(r)
+        ok = sum(1 for x in rows if x.get("homeomorphic"))
+        el = time.time() - t0
+        eta = el / len(rows) * (len(jobs) - len(rows))
+        print(f"\r{len(rows)}/{len(jobs)} runs, {ok} homeomorphic, {el:.0f} s, "
+              f"eta {eta:.0f} s   ", end="", file=sys.stderr, flush=True)
+        write()
+
+    run_local(jobs, workers=a.workers, on_result=on_result)
+    print(file=sys.stderr)
+    print(write())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
