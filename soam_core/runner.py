@@ -113,6 +113,11 @@ class RunResult:
                      self.params.dim, firing=s.firing, thresholds=s.thresholds)
 
 
+#: Growth of the unit count over the last quarter of a run above which a run
+#: that did not converge is diagnosed as still refining rather than stuck.
+REFINING_GROWTH = 0.05
+
+
 def diagnose(snapshot: Snapshot, history: list) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
     c = snapshot.counts
@@ -127,7 +132,18 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     conn = int(sum(c[s] for s in holes))
     P = snapshot.original_positions()
     st = snapshot.states
-    if persistent(UnitState.SINGULAR) and sing >= max(3, 0.01 * n):
+    # units over the last quarter of the run: still growing means still refining
+    growth = 0.0
+    if len(history) >= 4:
+        n_then = int(sum(history[-len(tail)][1]))
+        n_now = int(sum(history[-1][1]))
+        growth = (n_now - n_then) / max(1, n_then)
+    if growth > REFINING_GROWTH:
+        symptom = ("refining", f"still refining: the network grew from {n_then:,} "
+                               f"to {n_now:,} units in the last quarter of the run, so the budget "
+                               "ran out before it reached the density the surface needs")
+        where_mask = st != UnitState.PATCH
+    elif persistent(UnitState.SINGULAR) and sing >= max(3, 0.01 * n):
         symptom = ("b", "persistent singular and connected units: noise, or the input is not "
                         "a manifold in this space")
         where_mask = st == UnitState.SINGULAR
@@ -192,6 +208,8 @@ def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
     """What to try next for a run that shows ``symptom``, given its input."""
     fresh = source.n_points is None or getattr(source, "sampling", "") == "surface"
     mesh = getattr(source, "faces", None) is not None
+    if symptom == "refining":
+        return "give it more signals, e.g. --max-signals four times this run's"
     if symptom == "b":
         if mesh and source.expect_manifold and params.normal_lift == 0:
             return ("if the mesh has narrow grooves or sharp concave creases, let units "
@@ -212,7 +230,9 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
          stop_on_convergence: bool = False) -> SOAM:
     """Draw ``n`` signals from ``source`` with ``rng`` and feed them to ``model``,
     with everything the source knows about them (LFS, spacing, normals)."""
-    X, L, S, N = source.sample_full(n, rng, jitter=model.params_.sample_jitter)
+    p = model.params_
+    X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
+                                    weighted=p.sample_weights == "area")
     return model.partial_fit(X, lfs=L, spacing=S, normals=N,
                              stop_on_convergence=stop_on_convergence)
 
