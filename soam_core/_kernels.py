@@ -53,7 +53,8 @@ F_CELL = 12
 F_LFS = 13
 F_LOCAL = 14  # factor of the local sample spacing that bounds r from below
 F_NCOS = 15  # min cosine between a signal's and a competing unit's normal (-1 = off)
-N_FP = 16
+F_HOLE_SPACING = 16  # holes refine only while r > this times the local sample spacing
+N_FP = 17
 
 # --- integer parameter layout --------------------------------------------------
 I_DIM = 0
@@ -70,7 +71,8 @@ I_STOP = 10  # stop the batch when converged (and held)
 I_ADAPT_CONN = 11  # CONNECTED winners habituate r too ([JS] ADAPT_CONNECTED)
 I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_DISK)
 I_GRIDD = 13  # the grid hashes the first I_GRIDD coordinates (0 = all d)
-N_IP = 14
+I_HOLE_WINS = 14  # a unit on a hole's rim for more wins than this refines (0 = never)
+N_IP = 15
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -606,7 +608,7 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
 # =============================================================================== step
 @njit(cache=True, nogil=True)
 def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
-                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt):
+                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt, hw):
     """Feed signals ``X[start:stop]`` to the network, one SOAM iteration each.
 
     Parameters
@@ -624,6 +626,9 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         Each unit's normal: a running mean of the normals of its signals.
     lt : (C,) int8
         Cached link type of each unit, -1 where unknown (see ``next_state``).
+    hw : (C,) int64
+        Each unit's run of consecutive wins on a hole's rim (CONNECTED, and
+        HALF_DISK / BOUNDARY unless boundaries are stable).
 
     Returns
     -------
@@ -661,6 +666,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     stop_conv = ip[I_STOP]
     adapt_conn = ip[I_ADAPT_CONN]
     adapt_half = ip[I_ADAPT_HALF]
+    hole_wins = ip[I_HOLE_WINS]
+    hole_sp = fp[F_HOLE_SPACING]
     use_nrm = fp[F_NCOS]
 
     kq = 3 if (face != 0 and dim == 2) else 2
@@ -750,6 +757,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             v = _new_unit(mid, R, pos, firing, thr, state, last_win, alive, counts, deg, h,
                           head, nxt, prv, bucket, free, cnt, gd)
             lt[v] = -1
+            hw[v] = 0
             for i in range(d):
                 unrm[v, i] = NX[k, i]
             if alive[s] and _slot(nbr, deg, b, s) >= 0:
@@ -788,8 +796,19 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             counts[ns] += 1
             state[b] = ns
 
-        # 8. insertion threshold
+        # 8. insertion threshold.  A unit that stays on the rim of a hole for
+        # more than hole_wins wins in a row refines like a singular one, as
+        # long as its threshold is above hole_sp times the local spacing of a
+        # finite sample (S = 0 for fresh samples): there the hole means the
+        # network is too coarse for the surface; below it, that the sample is
+        # too sparse to witness a finer network, and refining would only
+        # make more holes.
+        if ns == CONNECTED or (bstable == 0 and (ns == HALF_DISK or ns == BOUNDARY)):
+            hw[b] += 1
+        else:
+            hw[b] = 0
         if (ns == SINGULAR or (adapt_conn != 0 and ns == CONNECTED)
+                or (hole_wins > 0 and hw[b] > hole_wins and thr[b] > hole_sp * S[k])
                 or (adapt_half != 0 and (ns == HALF_DISK or ns == BOUNDARY))):
             thr[b] += (alpha_r * (R - thr[b]) - 1.0) / tau_hab
         elif (recovery == 0 and _is_regular(ns)) or (ns == DISK or ns == PATCH):

@@ -118,7 +118,8 @@ class SOAM:
         done = 0
         while done < max_signals:
             m = min(batch, max_signals - done)
-            Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter)
+            Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter,
+                                          weighted=p.sample_weights == "area")
             self._feed(Xs, L, stop_on_convergence=True, S=S)
             done += m
             if self.converged_:
@@ -212,6 +213,7 @@ class SOAM:
         st["mark"] = np.zeros(C, dtype=np.int64)
         st["loc"] = np.zeros(C, dtype=np.int64)
         st["lt"] = np.full(C, -1, dtype=np.int8)
+        st["hw"] = np.zeros(C, dtype=np.int64)
         cnt = np.zeros(K.N_CNT, dtype=np.int64)
         cnt[K.C_FIRSTCONV] = -1
         cnt[K.C_STABLESINCE] = -1
@@ -225,7 +227,7 @@ class SOAM:
         C = st["pos"].shape[0]
         C2 = 2 * C
         for k in ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
-                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt"):
+                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "hw"):
             a = st[k]
             fill = -1 if k in ("nbr", "nxt", "prv", "bucket", "lt") else (1 if k == "firing" else 0)
             new = np.full((C2,) + a.shape[1:], fill, dtype=a.dtype)
@@ -292,6 +294,7 @@ class SOAM:
         fp[K.F_LFS] = p.lfs_factor
         fp[K.F_LOCAL] = p.r_min_local
         fp[K.F_NCOS] = p.normal_min_cos
+        fp[K.F_HOLE_SPACING] = p.hole_spacing
         ip = np.zeros(K.N_IP, dtype=np.int64)
         ip[K.I_DIM] = p.dim
         ip[K.I_TAGE] = p.T_age
@@ -306,6 +309,7 @@ class SOAM:
         ip[K.I_ADAPT_CONN] = int(p.adapt_connected)
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
         ip[K.I_GRIDD] = self._grid_d
+        ip[K.I_HOLE_WINS] = p.hole_wins
 
         return fp, ip
 
@@ -388,7 +392,7 @@ class SOAM:
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
-                                      st["cnt"], st["unrm"], st["lt"])
+                                      st["cnt"], st["unrm"], st["lt"], st["hw"])
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
             elif status == K.STATUS_NEED_DEGREE:

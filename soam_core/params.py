@@ -19,6 +19,7 @@ __all__ = ["SOAMParams", "PRESETS", "preset", "ParameterError", "AGING_EXEMPTION
 
 AGING_EXEMPTIONS = ("regular", "stable", "none")
 THRESHOLD_RECOVERY = ("regular", "disk")
+SAMPLE_WEIGHTS = ("area", "uniform")
 
 
 class ParameterError(ValueError):
@@ -72,6 +73,14 @@ class SOAMParams:
                                 "local spacing, so that a sparse sample still witnesses every "
                                 "edge (0 = the samples themselves, the paper's protocol; mesh "
                                 "vertices are always drawn as they are).")
+    sample_weights: str = _choice("area", SAMPLE_WEIGHTS,
+                                  "Finite samples: draw each sample with probability "
+                                  "proportional to the area it stands for (mesh vertices: a "
+                                  "third of their one-ring area; point clouds: the square of "
+                                  "their local spacing, for a curve the spacing), so that the "
+                                  "signals follow the surface's area and not the density of "
+                                  "its sampling ('uniform': every sample alike, the paper's "
+                                  "protocol).")
     lfs_factor: float = _num(0.0, 0.0, 100.0, "c_lfs",
                              "If > 0, a unit's insertion threshold is capped by c_lfs times the "
                              "local feature size at the signal (0 = off, one global R).")
@@ -107,6 +116,18 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
+    hole_wins: int = _num(30, 0, 10**6, "T_hole",
+                          "A unit that stays on the rim of a hole (CONNECTED, or HALF_DISK / "
+                          "BOUNDARY unless boundaries are stable) for more than this many "
+                          "wins in a row habituates its insertion threshold like a singular "
+                          "one, so the network refines where holes persist and only there "
+                          "(0 = off, the paper: only singular units refine).", integer=True)
+    hole_spacing: float = _num(2.0, 0.0, 100.0, "c_h",
+                               "Finite samples: a hole's rim refines (see T_hole) only while "
+                               "its threshold is above c_h times the local sample spacing "
+                               "(radius of the 6 nearest samples); below that the sample is "
+                               "too sparse to witness a finer network (fresh samples: no "
+                               "limit).")
     normal_lift: float = _num(6.0, 0.0, 1000.0, "λ_n",
                               "Mesh inputs: if > 0, units compete in position-and-normal "
                               "space, a signal at x with unit normal n being the point "
@@ -223,11 +244,13 @@ PRESETS: dict[str, SOAMParams] = {
     "default": SOAMParams(),
     # [P09] §V.C exactly: one parameter set for all the paper's experiments.
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
-                        normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0),
+                        normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0,
+                        sample_weights="uniform", hole_wins=0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
-                        sample_jitter=0.0, normal_lift=0.0),
+                        sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
+                        hole_wins=0),
 }
 
 

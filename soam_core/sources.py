@@ -67,15 +67,19 @@ class Source:
         size at each ((n,) float, ``inf`` where unknown)."""
         raise NotImplementedError
 
-    def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0):
+    def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0,
+                    weighted: bool = False):
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
         fresh points, which bounds nothing); ``normals`` the surface normal
         (rows of zeros where unknown).  ``jitter`` (the parameter
         ``sample_jitter``) matters only to finite point clouds, see
-        :class:`PointSetSource`.  With ``jitter = 0`` it uses ``rng``
-        exactly as ``sample``.
+        :class:`PointSetSource`.  ``weighted`` (the parameter
+        ``sample_weights = "area"``) draws a finite sample's points with
+        probability proportional to the area each stands for.  With
+        ``jitter = 0`` and ``weighted = False`` it uses ``rng`` exactly as
+        ``sample``.
         """
         X, L = self.sample(n, rng)
         return X, L, np.zeros(n), np.zeros_like(X)
@@ -134,6 +138,34 @@ class PointSetSource(Source):
         #: per point: radius of the ball holding its 6 nearest other samples
         self.local_spacing = np.ascontiguousarray(d[:, min(7, self.n_points) - 1])
         self._knn = nn[:, 1:]  # up to 8 nearest other samples
+        self._area_cdf = None
+
+    #: a point's weight is at most this many times the median weight, so that
+    #: a stray point far from the rest (a scanner outlier) does not take a
+    #: large share of the signals
+    MAX_WEIGHT_RATIO = 20.0
+
+    def point_areas(self) -> np.ndarray:
+        """(n,) the area (the length, for a curve) each sample stands for, up to
+        a common factor: the square of its local spacing (the spacing itself
+        for a curve), clipped at :attr:`MAX_WEIGHT_RATIO` times the median."""
+        w = self.local_spacing ** self.dim_hint
+        med = float(np.median(w)) if len(w) else 0.0
+        if med > 0:
+            w = np.minimum(w, self.MAX_WEIGHT_RATIO * med)
+        return w
+
+    def _draw(self, n, rng, weighted):
+        """Indices of ``n`` samples: uniform, or by the area each stands for."""
+        if not weighted:
+            return rng.integers(0, self.n_points, size=n)
+        if self._area_cdf is None:
+            w = np.asarray(self.point_areas(), dtype=np.float64)
+            if not (w.sum() > 0 and np.isfinite(w).all()):
+                w = np.ones(self.n_points)
+            self._area_cdf = np.cumsum(w) / w.sum()
+        return np.minimum(np.searchsorted(self._area_cdf, rng.random(n), side="right"),
+                          self.n_points - 1)
 
     def sample(self, n, rng):
         X, L, _, _ = self.sample_full(n, rng)
@@ -155,8 +187,8 @@ class PointSetSource(Source):
             self._tangents = np.ascontiguousarray(top.transpose(0, 2, 1))
         return self._tangents
 
-    def sample_full(self, n, rng, jitter=0.0):
-        idx = rng.integers(0, self.n_points, size=n)
+    def sample_full(self, n, rng, jitter=0.0, weighted=False):
+        idx = self._draw(n, rng, weighted)
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
         X = self.points[idx]
@@ -202,11 +234,44 @@ class MeshSource(PointSetSource):
             self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
 
-    def sample_full(self, n, rng, jitter=0.0):
-        # a mesh's vertices are drawn as they are (the paper's protocol);
-        # sampling="surface" is the way to draw between them
+    def point_areas(self):
+        """(n,) a third of each vertex's one-ring area: the area it stands for."""
+        W, F = self.points, self.faces
+        a = W[F[:, 1]] - W[F[:, 0]]
+        b = W[F[:, 2]] - W[F[:, 0]]
+        if W.shape[1] == 3:
+            area = 0.5 * np.linalg.norm(np.cross(a, b), axis=1)
+        else:
+            area = 0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1)
+                                            - (a * b).sum(1) ** 2))
+        return np.bincount(F.ravel(), weights=np.repeat(area / 3.0, 3),
+                           minlength=self.n_points)
+
+    #: jitter mesh vertices too (in the plane normal to the vertex normal)
+    import os as _os
+    jitter_vertices = _os.environ.get("SOAM_EXP_JV", "0") == "1"  # EXPERIMENT
+
+    def tangent_frames(self):
+        """(n, 2, 3) orthonormal bases of the planes normal to the vertex normals."""
+        if self._tangents is None:
+            if self.normals is None or self.points.shape[1] != 3:
+                return super().tangent_frames()
+            N = self.normals
+            ln = np.linalg.norm(N, axis=1, keepdims=True)
+            N = np.divide(N, ln, out=np.tile([0.0, 0.0, 1.0], (len(N), 1)), where=ln > 0)
+            a = np.where(np.abs(N[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+            t1 = np.cross(N, a)
+            t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+            t2 = np.cross(N, t1)
+            self._tangents = np.ascontiguousarray(np.stack([t1, t2], axis=1))
+        return self._tangents
+
+    def sample_full(self, n, rng, jitter=0.0, weighted=False):
+        # a mesh's vertices are drawn as they are (the paper's protocol), or
+        # by the area each stands for; sampling="surface" draws between them
         if self.sampling != "surface":
-            return super().sample_full(n, rng)
+            return super().sample_full(n, rng, jitter=jitter if self.jitter_vertices else 0.0,
+                                       weighted=weighted)
         X, L, F, w = self._surface(n, rng)
         N = np.zeros_like(X)
         if self.normals is not None:

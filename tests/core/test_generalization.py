@@ -1,0 +1,229 @@
+"""The mechanisms that let one default fit inputs it was not tuned on (issue 10):
+area-weighted draws of finite samples, refinement where holes persist, the bare
+point-cloud mode of a mesh, and the "still refining" diagnosis."""
+
+import numpy as np
+import pytest
+from soam_core import SOAM, SOAMParams, UnitState, load_input
+from soam_core import _kernels as K
+from soam_core.io import InputError
+from soam_core.params import PRESETS, preset
+from soam_core.runner import REFINING_GROWTH, diagnose, remedy_for
+from soam_core.sources import MeshSource, PointSetSource
+
+
+def _uneven_plane_mesh():
+    """A unit square in z = 0 meshed finely on its left half (x < 0.5) and
+    coarsely on its right half: the same area, very different vertex counts."""
+    verts, faces = [], []
+    for x0, x1, nx, ny in ((0.0, 0.5, 40, 80), (0.5, 1.0, 4, 8)):
+        xs = np.linspace(x0, x1, nx + 1)
+        ys = np.linspace(0, 1, ny + 1)
+        base = len(verts)
+        for x in xs:
+            for y in ys:
+                verts.append((x, y, 0.0))
+        for i in range(nx):
+            for j in range(ny):
+                a = base + i * (ny + 1) + j
+                b = a + ny + 1
+                faces += [(a, b, a + 1), (a + 1, b, b + 1)]
+    return np.array(verts), np.array(faces)
+
+
+def test_mesh_vertex_areas_sum_to_the_surface_area():
+    V, F = _uneven_plane_mesh()
+    src = MeshSource(V, F, name="plane")
+    w = src.point_areas()
+    assert w.sum() == pytest.approx(256.0 ** 2, rel=1e-9)  # the unit square at scale 256
+    assert w.min() >= 0
+
+
+def test_area_weighted_draws_follow_the_area_not_the_vertex_count():
+    """The fine half holds ~95 % of the vertices and half of the area: uniform
+    draws give it ~95 % of the signals, area-weighted draws half."""
+    V, F = _uneven_plane_mesh()
+    src = MeshSource(V, F, name="plane")
+    fine = src.points[:, 0] < 0.5 * 256
+    share_vertices = fine.mean()
+    assert share_vertices > 0.9
+    X, *_ = src.sample_full(200_000, np.random.default_rng(1), weighted=False)
+    assert (X[:, 0] < 128 - 1e-9).mean() == pytest.approx(share_vertices, abs=0.01)
+    X, *_ = src.sample_full(200_000, np.random.default_rng(1), weighted=True)
+    # vertices on the seam x = 0.5 stand for area on both sides
+    left = (X[:, 0] < 128 - 1e-9).mean()
+    seam = (np.abs(X[:, 0] - 128) < 1e-9).mean()
+    assert left == pytest.approx(0.5, abs=0.03), (left, seam)
+
+
+def test_point_cloud_weights_follow_the_local_spacing_and_clip_outliers():
+    rng = np.random.default_rng(2)
+    dense = rng.uniform(0, 1, size=(4000, 2))
+    sparse = rng.uniform(1, 2, size=(250, 2))
+    outlier = np.array([[40.0, 40.0]])
+    P = np.hstack([np.vstack([dense, sparse, outlier]), np.zeros((4251, 1))])
+    src = PointSetSource(P, dim_hint=2)
+    w = src.point_areas()
+    med = np.median(w)
+    # a sparse point stands for about 16x the area of a dense one
+    ratio = np.median(w[4000:4250]) / np.median(w[:4000])
+    assert 8 < ratio < 30
+    assert w[-1] == pytest.approx(PointSetSource.MAX_WEIGHT_RATIO * med)
+    idx = src._draw(100_000, np.random.default_rng(3), True)
+    share_sparse = ((idx >= 4000) & (idx < 4250)).mean()
+    assert 0.35 < share_sparse < 0.65  # by area the two squares are equal
+    idx = src._draw(100_000, np.random.default_rng(3), False)
+    assert ((idx >= 4000) & (idx < 4250)).mean() == pytest.approx(250 / 4251, abs=0.01)
+
+
+def test_same_seed_same_weighted_draws():
+    V, F = _uneven_plane_mesh()
+    src = MeshSource(V, F, name="plane")
+    a = src.sample_full(1000, np.random.default_rng(7), weighted=True)[0]
+    b = src.sample_full(1000, np.random.default_rng(7), weighted=True)[0]
+    assert np.array_equal(a, b)
+
+
+def test_cloud_sampling_of_a_mesh_keeps_its_reference_and_drops_faces(data_dir):
+    src = load_input(str(data_dir / "torus.ply"), sampling="cloud")
+    mesh = load_input(str(data_dir / "torus.ply"))
+    assert type(src) is PointSetSource
+    assert src.faces is None and src.normals is None
+    assert src.reference.euler == mesh.reference.euler == 0
+    assert src.reference.orientable
+    assert src.n_points == mesh.n_points
+    np.testing.assert_allclose(src.points, mesh.points)
+
+
+def test_unknown_sampling_is_refused_with_the_choices():
+    with pytest.raises(InputError, match="cloud"):
+        load_input("sphere", sampling="spray")
+
+
+def _two_unit_model(hole_wins, **kw):
+    """Two units that only ever see signals on themselves: each becomes
+    CONNECTED (its link is one isolated neighbour) and stays so, a hole that
+    no signal can close."""
+    p = SOAMParams(hole_wins=hole_wins, inactivity_limit=0, **kw)
+    m = SOAM(p, scale_to=None, random_state=0)
+    a, c = np.array([0.0, 0.0, 0.0]), np.array([10.0, 0.0, 0.0])
+    m.partial_fit(np.vstack([a, c]))
+    return m, a, c
+
+
+def _feed_alternating(m, a, c, wins):
+    X = np.empty((2 * wins, 3))
+    X[0::2] = a
+    X[1::2] = c
+    m.partial_fit(X)
+    return m.snapshot()
+
+
+@pytest.mark.parametrize("hole_wins", [0, 30])
+def test_a_persistent_hole_refines_only_after_hole_wins(hole_wins):
+    m, a, c = _two_unit_model(hole_wins)
+    snap = _feed_alternating(m, a, c, 20)
+    assert (snap.states == UnitState.CONNECTED).all()
+    assert snap.thresholds == pytest.approx([25.0, 25.0])  # not yet persistent
+    snap = _feed_alternating(m, a, c, 100)
+    assert (snap.states == UnitState.CONNECTED).all()
+    if hole_wins == 0:
+        assert snap.thresholds == pytest.approx([25.0, 25.0])  # the paper: CONNECTED keeps r
+    else:
+        # wins 31.. habituate r like singular wins: (α_r (R − r) − 1) / τ_r,hab each
+        p = m.params_
+        r = 25.0
+        alpha = 1.0 / (p.R - p.r_min)
+        # the run of CONNECTED wins starts a few wins in (after habituation) and
+        # the threshold moves once it exceeds 30: it sits on the singular rule's path
+        rs = [r]
+        for _ in range(200):
+            r += (alpha * (p.R - r) - 1.0) / p.tau_r_hab
+            rs.append(r)
+        got = float(snap.thresholds[0])
+        assert got < 20.0
+        k = int(np.argmin(np.abs(np.array(rs) - got)))
+        assert abs(rs[k] - got) < 1e-9, "the threshold follows the singular rule exactly"
+        assert 60 < k < 100  # 120 wins, minus habituation, minus the 30 of grace
+
+
+@pytest.mark.parametrize("spacing", [5.0, 20.0])
+def test_holes_refine_only_while_the_sample_can_witness_a_finer_network(spacing):
+    """c_h = 2: a hole's rim refines while r > 2 × the local sample spacing."""
+    m, a, c = _two_unit_model(5)
+    X = np.empty((800, 3))
+    X[0::2] = a
+    X[1::2] = c
+    m.partial_fit(X, spacing=np.full(800, spacing))
+    thr = m.snapshot().thresholds
+    assert (m.snapshot().states == UnitState.CONNECTED).all()
+    if spacing == 20.0:  # 2 × 20 > R: the sample is too sparse for any refinement
+        assert thr == pytest.approx([25.0, 25.0])
+    else:  # refined down to 2 × 5 = 10, and no further (one step past it at most)
+        assert (thr <= 10.0).all() and (thr > 9.0).all()
+
+
+def _triangle_model(params):
+    """Three mutually adjacent habituated units, built by hand: each one's link
+    is a single edge, a half-disk; together they are a disk with a boundary."""
+    m = SOAM(params, scale_to=None, random_state=0)
+    pts = np.array([[0.0, 0, 0], [10.0, 0, 0], [5.0, 8.0, 0]])
+    m.partial_fit(pts[:2])
+    st = m._st
+    K.add_unit(pts[2], params.R, st["pos"], st["firing"], st["thr"], st["state"],
+               st["last_win"], st["alive"], st["counts"], st["deg"], m._cell, st["head"],
+               st["nxt"], st["prv"], st["bucket"], st["free"], st["cnt"], m._grid_d)
+    for i, j in ((0, 1), (1, 2), (0, 2)):
+        K._add_edge(st["nbr"], st["age"], st["deg"], i, j, st["lt"])
+    st["firing"][:3] = 0.2
+    st["counts"][st["state"][:3]] -= 1
+    st["state"][:3] = UnitState.HABITUATED
+    st["counts"][UnitState.HABITUATED] += 3
+    return m, pts
+
+
+@pytest.mark.parametrize("bstable", [True, False])
+def test_boundary_units_count_as_holes_only_when_boundaries_are_not_stable(bstable):
+    m, pts = _triangle_model(SOAMParams(hole_wins=5, inactivity_limit=0,
+                                        boundary_stable=bstable))
+    m.partial_fit(np.tile(pts, (40, 1)))  # each unit wins 40 times, on itself
+    snap = m.snapshot()
+    assert snap.n_units == 3 and len(snap.edges) == 3
+    assert set(snap.states.tolist()) == {UnitState.BOUNDARY}
+    if bstable:  # a true boundary: the threshold stays at R
+        assert snap.thresholds == pytest.approx([25.0] * 3)
+    else:  # on a closed surface a boundary is the rim of a hole: it refines
+        assert (snap.thresholds < 24.0).all()
+
+
+def test_presets_paper_and_jsoam_keep_the_papers_protocol():
+    for name in ("paper", "jsoam"):
+        p = PRESETS[name]
+        assert p.sample_weights == "uniform" and p.hole_wins == 0
+        assert p.sample_jitter == 0 and p.normal_lift == 0
+    d = preset("default")
+    assert d.sample_weights == "area" and d.hole_wins == 30 and d.hole_spacing == 2.0
+
+
+def _fake_snapshot(n_units):
+    m = SOAM(SOAMParams(), random_state=0)
+    m.partial_fit(np.random.default_rng(0).normal(size=(n_units, 3)))
+    return m.snapshot()
+
+
+def test_diagnosis_names_a_run_that_was_still_refining():
+    snap = _fake_snapshot(50)
+    counts = lambda n: [0, 0, n, 0, 0, 0, 0, 0]  # noqa: E731  (all CONNECTED)
+    growing = [(k * 1000, counts(100 + 10 * k)) for k in range(1, 41)]
+    d = diagnose(snap, growing)
+    assert d["symptom"] == "refining"
+    assert "grew from 410 to 500 units" in d["explanation"]
+    flat = [(k * 1000, counts(500)) for k in range(1, 41)]
+    assert diagnose(snap, flat)["symptom"] == "a"
+    # just under the growth limit is not refining
+    n0 = 1000
+    edge = [(k, counts(n0 if k <= 30 else int(n0 * (1 + REFINING_GROWTH) - 1)))
+            for k in range(1, 41)]
+    assert diagnose(snap, edge)["symptom"] == "a"
+    src = load_input("sphere")
+    assert "max-signals" in remedy_for("refining", src, SOAMParams())
