@@ -6,15 +6,19 @@
     soam bench INPUTS... (see ``soam bench --help``)
 
 Exit status of ``run``: 0 converged, 1 the signal budget ran out first,
-2 bad input or bad usage.
+2 bad input or bad usage, 130 interrupted (SIGINT/SIGTERM: the network so far
+is still evaluated and written, and checkpointed with ``--checkpoint``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import time
+from pathlib import Path
 
 from .export import ExportError, atomic_write_text
 from .io import InputError, check_dim, load_input
@@ -22,7 +26,9 @@ from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 from .states import STATE_NAMES
 
-EXIT_CONVERGED, EXIT_BUDGET, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_CONVERGED, EXIT_BUDGET, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+DEFAULT_MAX_SIGNALS = 5_000_000
+DEFAULT_CHECKPOINT_EVERY = 10_000_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -79,33 +85,134 @@ class _Progress:
             self.stream.flush()
 
 
-def cmd_run(args) -> int:
-    from .runner import run
+class _Interrupts:
+    """SIGINT and SIGTERM during a run: the first asks the run to stop after its batch
+    (it then saves what it has); later ones are noted and deferred, so no write is cut."""
 
-    # the local feature size estimate is costly on big meshes: only when asked for
-    want_lfs = _build_params(args, 2).lfs_factor > 0
-    source = load_input(args.input, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
-    params = _build_params(args, source.dim_hint)
-    check_dim(source, params.dim, args.input)
+    def __init__(self, stream=sys.stderr):
+        self.stream = stream
+        self.count = 0
+        self._old = {}
+
+    def __call__(self) -> bool:  # the run's stop() test
+        return self.count > 0
+
+    def _handle(self, signum, frame):
+        self.count += 1
+        clear = "\r\033[K" if self.stream.isatty() else ""
+        if self.count == 1:
+            self.stream.write(f"{clear}soam: interrupted: stopping after this batch and "
+                              "saving the result\n")
+        elif self.count == 2:
+            self.stream.write(f"{clear}soam: still saving the result; it stops when done\n")
+        self.stream.flush()
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+        return False
+
+
+def _resume(args):
+    """The run state a ``--resume`` checkpoint holds, with the command line's additions."""
+    from .checkpoint import load_checkpoint
+
+    state, header = load_checkpoint(args.resume, input_override=args.input)
+    ident = header["input"]
+    fixed = []
+    if args.params or args.set or args.preset != "default":
+        fixed.append("--preset/--params/--set")
+    if args.seed not in (0, state.seed):
+        fixed.append("--seed")
+    if args.sampling not in ("vertices", ident.get("sampling")):
+        fixed.append("--sampling")
+    if args.dim not in (None, state.params.dim):
+        fixed.append("--dim")
+    if fixed:
+        raise ParameterError(f"--resume: {', '.join(fixed)} cannot change a checkpointed run "
+                             "(its settings come from the checkpoint)")
+    if args.input and ident.get("kind") == "file":
+        ident = dict(ident, path=str(Path(args.input).resolve()))
+    if args.max_signals is not None:
+        state.max_signals = args.max_signals
+    extra = header.get("extra", {})
+    args.out = args.out or extra.get("out")
+    args.report = args.report or extra.get("report")
+    args.checkpoint = args.checkpoint or str(args.resume)
+    args.checkpoint_every = args.checkpoint_every or extra.get("checkpoint_every")
+    return state, ident
+
+
+def cmd_run(args) -> int:
+    from .checkpoint import input_identity, save_checkpoint
+    from .runner import advance, finish_run, start_run
+
+    if args.resume:
+        state, ident = _resume(args)
+    else:
+        if not args.input:
+            raise ParameterError("run: give INPUT (a file or a built-in shape), or --resume "
+                                 "CHECKPOINT")
+        # the local feature size estimate is costly on big meshes: only when asked for
+        want_lfs = _build_params(args, 2).lfs_factor > 0
+        source = load_input(args.input, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+        params = _build_params(args, source.dim_hint)
+        check_dim(source, params.dim, args.input)
+        ident = None
+        if args.checkpoint:
+            ident = input_identity(args.input, sampling=args.sampling, dim=args.dim,
+                                   lfs=want_lfs)
+        max_signals = DEFAULT_MAX_SIGNALS if args.max_signals is None else args.max_signals
+        state = start_run(source, params, seed=args.seed, max_signals=max_signals)
+    every = args.checkpoint_every or DEFAULT_CHECKPOINT_EVERY
+    if every < 1:
+        raise ParameterError(f"--checkpoint-every: must be at least 1, got {every}")
+    extra = {"out": args.out and str(Path(args.out).resolve()),
+             "report": args.report and str(Path(args.report).resolve()),
+             "checkpoint_every": every}
+    saved = [state.signals]  # signals at the last checkpoint written (or resumed from)
+
+    def checkpoint(st, force=False):
+        if args.checkpoint and (force or st.signals >= (saved[0] // every + 1) * every) \
+                and (st.signals != saved[0] or not Path(args.checkpoint).exists()):
+            save_checkpoint(args.checkpoint, st, ident, extra)
+            saved[0] = st.signals
+
     progress = _Progress()
-    try:
-        result = run(source, params, seed=args.seed, max_signals=args.max_signals,
-                     progress=progress)
-    finally:
-        progress.close()
-    report = result.report()
-    if args.out:
-        result.save_network(args.out)
-        report["output"] = str(args.out)
-    if args.report:
-        atomic_write_text(args.report, json.dumps(report, indent=2) + "\n")
-    print(result.verdict())
-    if not result.converged and result.diagnosis:
-        d = result.diagnosis
-        print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "
-              f"{d['where']['centroid']})")
-        if d.get("remedy"):
-            print(f"  try: {d['remedy']}")
+    with _Interrupts() as interrupts:
+        try:
+            advance(state, progress=progress, stop=interrupts, after_batch=checkpoint)
+        finally:
+            progress.close()
+        checkpoint(state, force=True)  # at the end, and on an interrupt
+        result = finish_run(state)
+        report = result.report()
+        if args.out:
+            result.save_network(args.out)
+            report["output"] = str(args.out)
+        if args.checkpoint:
+            report["checkpoint"] = str(args.checkpoint)
+        if args.report:
+            atomic_write_text(args.report, json.dumps(report, indent=2) + "\n")
+        print(result.verdict())
+        if not result.converged and result.diagnosis:
+            d = result.diagnosis
+            print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "
+                  f"{d['where']['centroid']})")
+            if d.get("remedy"):
+                print(f"  try: {d['remedy']}")
+        if result.interrupted and args.checkpoint:
+            print(f"  continue with: soam run --resume {args.checkpoint}")
+        sys.stdout.flush()
+    if interrupts.count:
+        return EXIT_INTERRUPTED
     return EXIT_CONVERGED if result.converged else EXIT_BUDGET
 
 
@@ -125,9 +232,10 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Grow a SOAM on INPUT (a mesh, a point cloud, or a built-in "
                        "shape name) until every unit is stable, then compare its topology "
                        "with the input's.  Exit status 0 converged, 1 budget spent, "
-                       "2 bad input.")
-    r.add_argument("input", metavar="INPUT", help="mesh (.ply .obj .off .stl), point cloud "
-                   "(.xyz .txt .csv .npy) or built-in shape (see 'soam shapes')")
+                       "2 bad input, 130 interrupted (the result so far is still written).")
+    r.add_argument("input", metavar="INPUT", nargs="?", help="mesh (.ply .obj .off .stl), "
+                   "point cloud (.xyz .txt .csv .npy) or built-in shape (see 'soam shapes'); "
+                   "with --resume, only to give the input's new place")
     r.add_argument("--dim", type=int, choices=(1, 2), help="manifold dimension: 1 curve, "
                    "2 surface (default: the input's, 2 for files)")
     r.add_argument("--preset", default="default", choices=tuple(PRESETS),
@@ -136,13 +244,21 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override one parameter (repeatable)")
     r.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    r.add_argument("--max-signals", type=lambda s: int(float(s)), default=5_000_000,
-                   help="signal budget (default: %(default)s)")
+    r.add_argument("--max-signals", type=lambda s: int(float(s)), default=None,
+                   help=f"signal budget (default: {DEFAULT_MAX_SIGNALS}; with --resume, "
+                   "the checkpoint's)")
     r.add_argument("--sampling", choices=("vertices", "surface"), default="vertices",
                    help="meshes: draw the vertices (the paper's protocol) or fresh points on "
                    "the triangles")
     r.add_argument("--out", metavar="FILE", help="write the network (.ply with states, .obj)")
     r.add_argument("--report", metavar="FILE.json", help="write the JSON report")
+    r.add_argument("--checkpoint", metavar="FILE.npz", help="save the whole run there "
+                   "(atomically) every --checkpoint-every signals, at the end and on Ctrl-C")
+    r.add_argument("--checkpoint-every", type=lambda s: int(float(s)), metavar="N",
+                   help=f"signals between checkpoints (default: {DEFAULT_CHECKPOINT_EVERY})")
+    r.add_argument("--resume", metavar="FILE.npz", help="continue the run saved in this "
+                   "checkpoint (its input, parameters and seed; --max-signals may raise "
+                   "the budget); it goes on checkpointing to the same file")
     r.set_defaults(func=cmd_run)
     s = sub.add_parser("shapes", help="list the built-in shapes")
     s.set_defaults(func=cmd_shapes)
@@ -172,7 +288,7 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("soam: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

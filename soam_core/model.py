@@ -399,6 +399,79 @@ class SOAM:
                     break
         return k
 
+    # ---------------------------------------------------------------- saving and restoring
+    #: the network arrays a state holds (all of ``_st``, scratch and grid included, so a
+    #: restored network continues bit for bit)
+    _STATE_ARRAYS = ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "counts",
+                     "nbr", "age", "deg", "head", "nxt", "prv", "bucket", "free", "mark", "loc",
+                     "lt", "cnt")
+
+    def state_dict(self) -> dict:
+        """Everything that decides the network's future, as ``{"meta": dict, "arrays": dict}``:
+        ``meta`` is JSON-ready (parameters, frame, grid, the ``fit`` generator's state),
+        ``arrays`` the network's own arrays (copies).  See :meth:`load_state_dict`."""
+        self._check_fitted()
+        meta = {
+            "params": self._p.to_dict(),
+            "n_features_in": int(self.n_features_in_),
+            "scale": float(self.scale_),
+            "offset": [float(x) for x in np.asarray(self.offset_, dtype=np.float64)],
+            "frame": None if self.frame is None else
+            [float(self.frame[0]), [float(x) for x in np.asarray(self.frame[1])]],
+            "scale_to": self.scale_to,
+            "capacity": int(self.capacity),
+            "brute_force": bool(self.brute_force),
+            "grid_d": int(self._grid_d),
+            "cell": float(self._cell),
+            "cell_n": int(self._cell_n),
+            "r_min_override": getattr(self, "r_min_override", None),
+            "rng": self._rng_.bit_generator.state if hasattr(self, "_rng_") else None,
+        }
+        return {"meta": meta, "arrays": {k: self._st[k].copy() for k in self._STATE_ARRAYS}}
+
+    def load_state_dict(self, state: dict) -> "SOAM":
+        """Become the network ``state`` (from :meth:`state_dict`) describes; it continues
+        exactly as the saved one would have.  Raises ``ValueError`` naming what is wrong."""
+        meta, arrays = state["meta"], state["arrays"]
+        missing = [k for k in self._STATE_ARRAYS if k not in arrays]
+        if missing:
+            raise ValueError(f"network arrays missing: {', '.join(missing)}")
+        st = {k: np.ascontiguousarray(arrays[k]).copy() for k in self._STATE_ARRAYS}
+        C = st["pos"].shape[0]
+        per_unit = ("unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
+                    "nxt", "prv", "bucket", "free", "mark", "loc", "lt")
+        bad = [k for k in per_unit if st[k].shape[:1] != (C,)]
+        if st["pos"].ndim != 2 or bad or st["cnt"].shape != (K.N_CNT,) or \
+                st["nbr"].shape != st["age"].shape:
+            raise ValueError("network arrays of inconsistent shapes: "
+                             + ", ".join(bad or ["pos/nbr/age/cnt"]))
+        p = SOAMParams.from_dict(meta["params"])
+        self.params = p
+        self._p = p
+        fr = meta.get("frame")
+        self.frame = None if fr is None else (float(fr[0]), np.asarray(fr[1], dtype=np.float64))
+        self.scale_to = meta.get("scale_to", self.scale_to)
+        self.capacity = int(meta.get("capacity", self.capacity))
+        self.brute_force = bool(meta.get("brute_force", False))
+        self.n_features_in_ = int(meta["n_features_in"])
+        self.scale_ = float(meta["scale"])
+        self.offset_ = np.asarray(meta["offset"], dtype=np.float64)
+        self._grid_d = int(meta["grid_d"])
+        self._cell = float(meta["cell"])
+        self._cell_n = int(meta["cell_n"])
+        if meta.get("r_min_override") is not None:
+            self.r_min_override = float(meta["r_min_override"])
+        elif hasattr(self, "r_min_override"):
+            del self.r_min_override
+        if hasattr(self, "_rng_"):
+            del self._rng_
+        if meta.get("rng") is not None:
+            g = meta["rng"]
+            self._rng_ = np.random.Generator(getattr(np.random, g["bit_generator"])())
+            self._rng_.bit_generator.state = g
+        self._st = st
+        return self
+
     # ---------------------------------------------------------------- fitted views
     def _check_fitted(self):
         if not hasattr(self, "_st"):

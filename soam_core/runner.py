@@ -22,7 +22,8 @@ from .sources import Source
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
 
-__all__ = ["make_model", "feed", "run", "finish", "RunResult"]
+__all__ = ["make_model", "feed", "run", "finish", "RunResult", "RunState", "start_run", "advance",
+           "finish_run"]
 
 
 def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
@@ -54,6 +55,7 @@ class RunResult:
     r_min_used: float
     history: list = field(default_factory=list)  # (signals, counts(8)) per batch
     diagnosis: dict | None = None
+    interrupted: bool = False  # stopped by a signal (Ctrl-C) before the end
 
     @property
     def homeomorphic(self) -> bool | None:
@@ -91,13 +93,15 @@ class RunResult:
             "r_min_used": self.r_min_used,
             "params": self.params.to_dict(),
             "diagnosis": self.diagnosis,
+            "interrupted": self.interrupted,
         }
 
     def verdict(self) -> str:
         r = self.report()
         g = "-" if r["genus"] is None else r["genus"]
         h = {True: "yes", False: "NO", None: "n/a (no reference)"}[r["homeomorphic"]]
-        head = "converged" if r["converged"] else "NOT converged"
+        head = "converged" if r["converged"] else \
+            "interrupted, NOT converged" if self.interrupted else "NOT converged"
         line = (f"{self.source.name}: {head} after {r['signals']:,} signals, {r['units']} units, "
                 f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
                 f"genus {g}, homeomorphic to the input: {h}")
@@ -217,28 +221,92 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
                              stop_on_convergence=stop_on_convergence)
 
 
+@dataclass
+class RunState:
+    """A run in progress: everything :func:`advance` needs to continue it exactly.
+
+    The signals are drawn in batches of ``batch`` with ``rng``; a run paused
+    between two batches (an interrupt, a checkpoint) and continued from here
+    feeds the same signals as one that never paused.  ``seconds`` is the run
+    time so far, across sessions.  :mod:`soam_core.checkpoint` saves and
+    restores it.
+    """
+
+    source: Source
+    params: SOAMParams
+    seed: int
+    model: SOAM
+    rng: np.random.Generator
+    max_signals: int
+    batch: int = 50_000
+    history: list = field(default_factory=list)  # (signals, counts(8)) per batch
+    seconds: float = 0.0
+    interrupted: bool = False
+
+    @property
+    def signals(self) -> int:
+        try:
+            return self.model.n_signals_
+        except Exception:  # not fitted: nothing fed yet
+            return 0
+
+
+def start_run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
+              max_signals: int = 3_000_000, batch: int = 50_000,
+              model: SOAM | None = None) -> RunState:
+    """A run of a fresh network (or ``model``) on ``source``, not yet started."""
+    p = params or SOAMParams()
+    return RunState(source=source, params=p, seed=seed,
+                    model=model or make_model(source, p, seed=seed),
+                    rng=np.random.default_rng(seed), max_signals=int(max_signals), batch=batch)
+
+
+def advance(state: RunState, *, progress: Callable[[SOAM, float], None] | None = None,
+            stop: Callable[[], bool] | None = None,
+            after_batch: Callable[[RunState], None] | None = None) -> RunState:
+    """Feed ``state`` batches until all units are stable, its budget is spent, or
+    ``stop()`` (asked before every batch) is true; then ``state.interrupted`` is set.
+
+    ``progress(model, elapsed_seconds)`` and ``after_batch(state)`` are called
+    after every batch.
+    """
+    m = state.model
+    t0 = time.perf_counter()
+    before = state.seconds
+    done = state.signals
+    while done < state.max_signals and not m.converged_:
+        if stop is not None and stop():
+            state.interrupted = True
+            break
+        n = min(state.batch, state.max_signals - done)
+        feed(m, state.source, n, state.rng, stop_on_convergence=True)
+        done = m.n_signals_
+        state.history.append((done, m.counts_))
+        state.seconds = before + time.perf_counter() - t0
+        if progress is not None:
+            progress(m, state.seconds)
+        if after_batch is not None:
+            after_batch(state)
+    state.seconds = before + time.perf_counter() - t0
+    return state
+
+
+def finish_run(state: RunState) -> RunResult:
+    """:func:`finish` for a run state (marks the result interrupted if the run was)."""
+    res = finish(state.model, state.source, state.params, seed=state.seed,
+                 seconds=state.seconds, history=state.history)
+    res.interrupted = state.interrupted
+    return res
+
+
 def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
         max_signals: int = 3_000_000, batch: int = 50_000,
         progress: Callable[[SOAM, float], None] | None = None,
-        model: SOAM | None = None) -> RunResult:
-    """Grow a SOAM on ``source`` until all units are stable or ``max_signals``.
+        model: SOAM | None = None, stop: Callable[[], bool] | None = None) -> RunResult:
+    """Grow a SOAM on ``source`` until all units are stable or ``max_signals``
+    (or until ``stop()``, asked before every batch, is true: an interrupted run).
 
     ``progress(model, elapsed_seconds)`` is called after every batch.
     """
-    p = params or SOAMParams()
-    m = model or make_model(source, p, seed=seed)
-    rng = np.random.default_rng(seed)
-    history = []
-    t0 = time.perf_counter()
-    done = 0
-    while done < max_signals:
-        n = min(batch, max_signals - done)
-        feed(m, source, n, rng, stop_on_convergence=True)
-        done = m.n_signals_
-        history.append((done, m.counts_))
-        if progress is not None:
-            progress(m, time.perf_counter() - t0)
-        if m.converged_:
-            break
-    seconds = time.perf_counter() - t0
-    return finish(m, source, p, seed=seed, seconds=seconds, history=history)
+    st = start_run(source, params, seed=seed, max_signals=max_signals, batch=batch, model=model)
+    return finish_run(advance(st, progress=progress, stop=stop))
