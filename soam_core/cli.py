@@ -136,8 +136,8 @@ def _resume(args):
     if args.dim not in (None, state.params.dim):
         fixed.append("--dim")
     if fixed:
-        raise ParameterError(f"--resume: {', '.join(fixed)} cannot change a checkpointed run "
-                             "(its settings come from the checkpoint)")
+        raise ParameterError(f"{args.resume}: {', '.join(fixed)} cannot change a checkpointed "
+                             "run (--resume takes its settings from the checkpoint)")
     if args.input and ident.get("kind") == "file":
         ident = dict(ident, path=str(Path(args.input).resolve()))
     if args.max_signals is not None:
