@@ -79,8 +79,11 @@ class RunWorker(QtCore.QThread):
 
     def __init__(self, source: sc.Source, params: sc.SOAMParams, *, seed: int = 0,
                  speed: int = 500, budget: int | None = None, run_id: int = 0,
-                 frame_rate: float = 30.0, topology_overhead: float = 0.03, parent=None):
+                 frame_rate: float = 30.0, topology_overhead: float = 0.03, parent=None,
+                 initial=None):
         super().__init__(parent)
+        self._initial = initial  # a soam_core.runner.RunState to continue (soam_viewer.session)
+        self._calls: list = []   # functions to run in this thread between batches (call())
         self.source = source
         self.seed = int(seed)
         self.run_id = run_id
@@ -100,6 +103,8 @@ class RunWorker(QtCore.QThread):
         self._latest: Frame | None = None
         self._taken = True
         self._samples: list[tuple[int, np.ndarray]] = []
+        if initial is not None:  # the chart's history comes with a continued run
+            self._samples = list(initial.history)
         self._serial = 0
         self.result: RunResult | None = None
         self.error: str | None = None
@@ -151,6 +156,26 @@ class RunWorker(QtCore.QThread):
         with self._cv:
             self._want_details = True
             self._cv.notify_all()
+
+    def call(self, fn, timeout_s: float = 30.0):
+        """Run ``fn(self)`` in this thread between two batches (the network is still);
+        returns its result or raises its exception."""
+        done, out = threading.Event(), {}
+
+        def task():
+            try:
+                out["value"] = fn(self)
+            except BaseException as e:  # handed back to the caller
+                out["error"] = e
+            done.set()
+        with self._cv:
+            self._calls.append(task)
+            self._cv.notify_all()
+        if not done.wait(timeout_s) or (not out and not self.isRunning()):
+            raise TimeoutError("the run did not answer (it may have stopped)")
+        if "error" in out:
+            raise out["error"]
+        return out.get("value")
 
     def stop(self, timeout_ms: int = 10000) -> bool:
         """Ask the thread to end after the current batch and wait for it."""
@@ -211,9 +236,13 @@ class RunWorker(QtCore.QThread):
         return topo, lt
 
     def _run(self) -> None:
-        model = make_model(self.source, self._params, seed=self.seed)
-        rng = np.random.default_rng(self.seed)  # one signal sequence across streams
-        history: list = []
+        if self._initial is not None:  # a saved run, continued
+            model, rng, history = self._initial.model, self._initial.rng, self._initial.history
+        else:
+            model = make_model(self.source, self._params, seed=self.seed)
+            rng = np.random.default_rng(self.seed)  # one signal sequence across streams
+            history: list = []
+        self.model, self.rng, self.history = model, rng, history
         gen = None                    # the current run_stream generator
         gen_key = None                # the settings it was made with
         gen_started = False           # suspended at a yield (so send() may be used)
@@ -227,8 +256,12 @@ class RunWorker(QtCore.QThread):
         while True:
             with self._cv:
                 while not (self._quit or self._playing or self._steps or self._pending
-                           or self._want_details):
+                           or self._want_details or self._calls):
                     self._cv.wait()
+                calls, self._calls = self._calls, []
+            for task in calls:
+                task()
+            with self._cv:
                 if self._quit:
                     break
                 params, self._pending = self._pending, None
@@ -455,7 +488,7 @@ class RunController(QtCore.QObject):
         self.load_failed.emit(msg)
 
     def set_source(self, src: sc.Source, *, spec: str | None = None, sampling="vertices",
-                   dim: int | None = None, autoplay: bool = False) -> None:
+                   dim: int | None = None, autoplay: bool = False, initial=None) -> None:
         self.source = src
         self.spec = spec or src.name
         self.sampling = sampling
@@ -465,10 +498,10 @@ class RunController(QtCore.QObject):
         if d != self.params.dim:
             self.params = self.params.replace(dim=d)
         self.source_loaded.emit(src)
-        self.reset(autoplay=autoplay)
+        self.reset(autoplay=autoplay, initial=initial)
 
     # ------------------------------------------------------------ runs
-    def reset(self, *, autoplay: bool | None = None) -> None:
+    def reset(self, *, autoplay: bool | None = None, initial=None) -> None:
         """A new network on the same input (same seed, current parameters)."""
         was_playing = self.worker.playing if self.worker else False
         self._stop_worker()
@@ -476,7 +509,7 @@ class RunController(QtCore.QObject):
             return
         self._run_id += 1
         w = RunWorker(self.source, self.params, seed=self.seed, speed=self.speed,
-                      budget=self.budget, run_id=self._run_id)
+                      budget=self.budget, run_id=self._run_id, initial=initial)
         w.run_finished.connect(self.run_finished)
         w.failed.connect(self.run_failed)
         w.playing_changed.connect(self.playing_changed)

@@ -21,7 +21,7 @@ import soam_core as sc
 from soam_core.export import ExportError, atomic_write_text
 from soam_core.io import INPUT_EXTENSIONS
 
-from . import _assets
+from . import _assets, session
 from ._cputime import DrawClock
 from ._polydata import projection_modes
 from .controller import MAX_SPEED, SPEEDS, Frame, RunController
@@ -297,6 +297,10 @@ class MainWindow(QtWidgets.QMainWindow):
         A["save_network"] = self._action("Save network…", self._on_save_network_triggered,
                                          S["save_network"], "PLY with state, OBJ or VTP")
         A["save_report"] = self._action("Save run report…", self._on_save_report_triggered)
+        A["open_session"] = self._action("Open session…", lambda: session.open_session_dialog(
+            self), tip="Continue a saved run (a soam run --checkpoint file works too)")
+        A["save_session"] = self._action("Save session…", lambda: session.save_session_dialog(
+            self), tip="Save the whole run, to continue it later (Open session, soam run --resume)")
         A["load_params"] = self._action("Load parameters…", self._on_load_params_triggered)
         A["save_params"] = self._action("Save parameters…", self._on_save_params_triggered)
         A["screenshot"] = self._action("Screenshot of the 3D view…",
@@ -418,6 +422,7 @@ class MainWindow(QtWidgets.QMainWindow):
         mb = self.menuBar()
         m = mb.addMenu("&File")
         m.addAction(A["open"])
+        m.addActions([A["open_session"], A["save_session"]])
         m.addSeparator()
         for k in ("save_network", "save_report", "screenshot", "screenshot_window", "record",
                   "chart_png", "chart_csv"):
