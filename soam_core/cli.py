@@ -177,12 +177,22 @@ def cmd_run(args) -> int:
     extra = {"out": args.out and str(Path(args.out).resolve()),
              "report": args.report and str(Path(args.report).resolve()),
              "checkpoint_every": every}
+    if args.checkpoint and not Path(args.checkpoint).resolve().parent.is_dir():
+        raise ExportError(f"{args.checkpoint}: folder {Path(args.checkpoint).parent} does not "
+                          "exist")
     saved = [state.signals]  # signals at the last checkpoint written (or resumed from)
+    failed = []  # a checkpoint that could not be written: the run goes on, and says so
 
     def checkpoint(st, force=False):
         if args.checkpoint and (force or st.signals >= (saved[0] // every + 1) * every) \
                 and (st.signals != saved[0] or not Path(args.checkpoint).exists()):
-            save_checkpoint(args.checkpoint, st, ident, extra)
+            try:
+                save_checkpoint(args.checkpoint, st, ident, extra)
+            except ExportError as e:
+                print(f"soam: warning: checkpoint not written: {e}", file=sys.stderr)
+                failed.append(e)
+                return
+            failed.clear()
             saved[0] = st.signals
 
     progress = _Progress()
@@ -191,6 +201,9 @@ def cmd_run(args) -> int:
             advance(state, progress=progress, stop=interrupts, after_batch=checkpoint)
         finally:
             progress.close()
+        if state.signals == 0:  # stopped before the first batch: nothing to keep
+            print("soam: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         checkpoint(state, force=True)  # at the end, and on an interrupt
         result = finish_run(state)
         report = result.report()
@@ -211,6 +224,8 @@ def cmd_run(args) -> int:
         if result.interrupted and args.checkpoint:
             print(f"  continue with: soam run --resume {args.checkpoint}")
         sys.stdout.flush()
+    if failed:  # the last checkpoint failed: the result is written, the checkpoint is not
+        raise failed[-1]
     if interrupts.count:
         return EXIT_INTERRUPTED
     return EXIT_CONVERGED if result.converged else EXIT_BUDGET

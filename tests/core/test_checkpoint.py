@@ -210,3 +210,22 @@ def test_resume_refuses_to_change_the_run(mesh_checkpoint, capsys):
 def test_run_without_input_is_one_line(capsys):
     assert main(["run"]) == 2
     assert "INPUT" in capsys.readouterr().err
+
+
+def test_checkpoint_folder_must_exist(tmp_path, capsys):
+    cp = tmp_path / "nowhere" / "run.npz"
+    assert main(["run", "torus", "--max-signals", "1000", "--checkpoint", str(cp)]) == 2
+    err = capsys.readouterr().err
+    assert "nowhere" in err and len(err.strip().splitlines()) == 1
+
+
+def test_failed_checkpoint_keeps_the_result(tmp_path, capsys):
+    cp = tmp_path / "adir"
+    cp.mkdir()  # a checkpoint cannot be renamed over a folder
+    rep, out = tmp_path / "rep.json", tmp_path / "net.ply"
+    rc = main(["run", "torus", "--max-signals", "30000", "--checkpoint", str(cp),
+               "--checkpoint-every", "10000", "--report", str(rep), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "warning: checkpoint not written" in err and "Traceback" not in err
+    assert json.loads(rep.read_text())["signals"] == 30000 and out.exists()
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".part")]
