@@ -21,7 +21,7 @@ feeds the same signals as the run that was never stopped and ends with the
 same network, bit for bit.  (The one exception: extending a run whose budget
 ran out with a larger one.  Its last batch was cut short at the old budget,
 which the longer run would not have done, so the continuation is a valid
-run but not the same one unless the old budget was a whole number of batches.)
+run but not the same one, unless the old budget fell on a batch boundary.)
 
 Every problem reading one raises :class:`CheckpointError` (an
 :class:`~soam_core.io.InputError`), one line naming the file.

@@ -400,11 +400,13 @@ class SOAM:
         return k
 
     # ---------------------------------------------------------------- saving and restoring
-    #: the network arrays a state holds (all of ``_st``, scratch and grid included, so a
-    #: restored network continues bit for bit)
-    _STATE_ARRAYS = ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "counts",
-                     "nbr", "age", "deg", "head", "nxt", "prv", "bucket", "free", "mark", "loc",
-                     "lt", "cnt")
+    @classmethod
+    def _state_keys(cls) -> dict:
+        """The network's arrays, name -> (dtype, ndim): every one ``_allocate`` makes
+        (scratch and grid included, so a restored network continues bit for bit)."""
+        tmp = cls.__new__(cls)
+        tmp._allocate(2, 16)
+        return {k: (a.dtype, a.ndim) for k, a in tmp._st.items()}
 
     def state_dict(self) -> dict:
         """Everything that decides the network's future, as ``{"meta": dict, "arrays": dict}``:
@@ -427,20 +429,24 @@ class SOAM:
             "r_min_override": getattr(self, "r_min_override", None),
             "rng": self._rng_.bit_generator.state if hasattr(self, "_rng_") else None,
         }
-        return {"meta": meta, "arrays": {k: self._st[k].copy() for k in self._STATE_ARRAYS}}
+        return {"meta": meta, "arrays": {k: self._st[k].copy() for k in self._state_keys()}}
 
     def load_state_dict(self, state: dict) -> "SOAM":
         """Become the network ``state`` (from :meth:`state_dict`) describes; it continues
         exactly as the saved one would have.  Raises ``ValueError`` naming what is wrong."""
         meta, arrays = state["meta"], state["arrays"]
-        missing = [k for k in self._STATE_ARRAYS if k not in arrays]
+        keys = self._state_keys()
+        missing = [k for k in keys if k not in arrays]
         if missing:
             raise ValueError(f"network arrays missing: {', '.join(missing)}")
-        st = {k: np.ascontiguousarray(arrays[k]).copy() for k in self._STATE_ARRAYS}
+        st = {k: np.ascontiguousarray(arrays[k]).copy() for k in keys}
+        wrong = [k for k, (dt, nd) in keys.items() if st[k].dtype != dt or st[k].ndim != nd]
+        if wrong:
+            raise ValueError(f"network arrays of the wrong type: {', '.join(wrong)}")
         C = st["pos"].shape[0]
         per_unit = ("unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
                     "nxt", "prv", "bucket", "free", "mark", "loc", "lt")
-        bad = [k for k in per_unit if st[k].shape[:1] != (C,)]
+        bad = [k for k in per_unit if k in st and st[k].shape[:1] != (C,)]
         if st["pos"].ndim != 2 or bad or st["cnt"].shape != (K.N_CNT,) or \
                 st["nbr"].shape != st["age"].shape:
             raise ValueError("network arrays of inconsistent shapes: "

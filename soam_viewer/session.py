@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from qtpy import QtWidgets
+from qtpy import QtCore, QtWidgets
 
 import soam_core as sc
 from soam_core.checkpoint import input_identity, load_checkpoint, save_checkpoint
@@ -93,11 +93,14 @@ def open_session_dialog(window, checked=False) -> None:
     path, _ = QtWidgets.QFileDialog.getOpenFileName(window, "Open session", "", _FILTER)
     if not path:
         return
+    QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.BusyCursor)  # the input is reloaded
     try:
         state = open_session(window.controller, path)
     except (sc.InputError, sc.ParameterError, OSError) as e:
         window.show_error("Opening the session failed", str(e))
         return
+    finally:
+        QtWidgets.QApplication.restoreOverrideCursor()
     seed_box = getattr(window, "seed_box", None)
     if seed_box is not None:
         seed_box.setValue(state.seed)

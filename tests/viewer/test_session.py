@@ -74,3 +74,17 @@ def test_save_session_without_a_run_says_so(qtbot, tmp_path):
     with pytest.raises(ExportError, match="no run"):
         save_session(RunController(), tmp_path / "x.npz")
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_bad_session_file_shows_one_error_and_keeps_the_run(make_window, tmp_path, monkeypatch):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"PK\x03\x04 truncated")
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName",
+                        staticmethod(lambda *a, **k: (str(bad), "")))
+    w = make_window("torus")
+    worker = w.controller.worker
+    errors = []
+    monkeypatch.setattr(w, "show_error", lambda *a, **k: errors.append(a))
+    w.actions_["open_session"].trigger()
+    assert len(errors) == 1 and str(bad) in errors[0][1] and "corrupt" in errors[0][1]
+    assert w.controller.worker is worker and w.controller.source.name == "torus"
