@@ -89,8 +89,8 @@ class _Interrupts:
     """SIGINT and SIGTERM during a run: the first asks the run to stop after its batch
     (it then saves what it has); later ones are noted and deferred, so no write is cut."""
 
-    def __init__(self, stream=sys.stderr):
-        self.stream = stream
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
         self.count = 0
         self._old = {}
 

@@ -229,3 +229,24 @@ def test_failed_checkpoint_keeps_the_result(tmp_path, capsys):
     assert rc == 2 and "warning: checkpoint not written" in err and "Traceback" not in err
     assert json.loads(rep.read_text())["signals"] == 30000 and out.exists()
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".part")]
+
+
+def test_signals_while_saving_are_deferred(tmp_path, capsys):
+    """Inside the run's signal guard, SIGINT and SIGTERM raise nothing (a write in
+    progress finishes); they are counted, and the old handlers come back after."""
+    from soam_core.cli import _Interrupts
+    from soam_core.export import atomic_write_text
+
+    before = signal.getsignal(signal.SIGINT)
+    with _Interrupts() as stop:
+        assert not stop()
+        os.kill(os.getpid(), signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)  # the handlers run here, in the main thread
+        atomic_write_text(tmp_path / "r.json", "{}\n")
+        assert stop() and stop.count == 2
+    assert signal.getsignal(signal.SIGINT) is before
+    assert (tmp_path / "r.json").read_text() == "{}\n"
+    assert os.listdir(tmp_path) == ["r.json"]
+    err = capsys.readouterr().err
+    assert "stopping after this batch" in err and "still saving" in err
