@@ -88,3 +88,20 @@ def test_bad_session_file_shows_one_error_and_keeps_the_run(make_window, tmp_pat
     w.actions_["open_session"].trigger()
     assert len(errors) == 1 and str(bad) in errors[0][1] and "corrupt" in errors[0][1]
     assert w.controller.worker is worker and w.controller.source.name == "torus"
+
+
+def test_opens_a_soam_run_checkpoint(make_window, qtbot, tmp_path, monkeypatch):
+    from soam_core.cli import main
+
+    cp = tmp_path / "cli.npz"
+    assert main(["run", "klein3d", "--seed", "4", "--max-signals", "120000",
+                 "--checkpoint", str(cp)]) == 1
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName",
+                        staticmethod(lambda *a, **k: (str(cp), "")))
+    w = make_window("torus")
+    w.actions_["open_session"].trigger()
+    c = w.controller
+    assert c.source.name == "klein3d" and c.seed == 4 and w.seed_box.value() == 4
+    assert c.worker._initial.model.n_signals_ == 120_000
+    qtbot.waitUntil(lambda: len(w.chart.signals) == 3, timeout=10000)  # 3 batches of 50,000
+    assert w.chart.signals[-1] == 120_000
