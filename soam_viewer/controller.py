@@ -160,6 +160,8 @@ class RunWorker(QtCore.QThread):
     def call(self, fn, timeout_s: float = 30.0):
         """Run ``fn(self)`` in this thread between two batches (the network is still);
         returns its result or raises its exception."""
+        if not self.isRunning():
+            raise TimeoutError("the run has stopped (after an error); reset it")
         done, out = threading.Event(), {}
 
         def task():
