@@ -247,31 +247,11 @@ class MeshSource(PointSetSource):
         return np.bincount(F.ravel(), weights=np.repeat(area / 3.0, 3),
                            minlength=self.n_points)
 
-    #: jitter mesh vertices too (in the plane normal to the vertex normal)
-    import os as _os
-    jitter_vertices = _os.environ.get("SOAM_EXP_JV", "0") == "1"  # EXPERIMENT
-
-    def tangent_frames(self):
-        """(n, 2, 3) orthonormal bases of the planes normal to the vertex normals."""
-        if self._tangents is None:
-            if self.normals is None or self.points.shape[1] != 3:
-                return super().tangent_frames()
-            N = self.normals
-            ln = np.linalg.norm(N, axis=1, keepdims=True)
-            N = np.divide(N, ln, out=np.tile([0.0, 0.0, 1.0], (len(N), 1)), where=ln > 0)
-            a = np.where(np.abs(N[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
-            t1 = np.cross(N, a)
-            t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-            t2 = np.cross(N, t1)
-            self._tangents = np.ascontiguousarray(np.stack([t1, t2], axis=1))
-        return self._tangents
-
     def sample_full(self, n, rng, jitter=0.0, weighted=False):
         # a mesh's vertices are drawn as they are (the paper's protocol), or
         # by the area each stands for; sampling="surface" draws between them
         if self.sampling != "surface":
-            return super().sample_full(n, rng, jitter=jitter if self.jitter_vertices else 0.0,
-                                       weighted=weighted)
+            return super().sample_full(n, rng, weighted=weighted)
         X, L, F, w = self._surface(n, rng)
         N = np.zeros_like(X)
         if self.normals is not None:
