@@ -298,7 +298,7 @@ class SOAM:
         ip[K.I_EXEMPT] = _EXEMPT[p.aging_exemption]
         ip[K.I_RECOVERY] = _RECOVERY[p.threshold_recovery]
         ip[K.I_FACE] = int(p.face_completion)
-        ip[K.I_BSTABLE] = int(p.boundary_stable)
+        ip[K.I_BSTABLE] = int(self.boundary_stable_)
         ip[K.I_INACT] = p.inactivity_limit
         ip[K.I_MAXUNITS] = p.max_units
         ip[K.I_HOLD] = p.convergence_hold
@@ -316,6 +316,16 @@ class SOAM:
         if hasattr(self, "_st"):
             return self._p
         return self.params or SOAMParams()
+
+    #: Whether the input has a boundary (set by whoever knows the input, e.g.
+    #: :func:`soam_core.runner.make_model`); resolves ``boundary_stable="auto"``.
+    has_boundary: bool | None = None
+
+    @property
+    def boundary_stable_(self) -> bool:
+        """Whether BOUNDARY units count as stable: the parameter, with "auto"
+        resolved by :attr:`has_boundary`."""
+        return self.params_.boundary_stable_for(self.has_boundary)
 
     @property
     def r_min_(self) -> float:
@@ -469,7 +479,8 @@ class SOAM:
             first_convergence=int(c[K.C_FIRSTCONV]), params=self._p, scale=float(self.scale_),
             offset=np.asarray(self.offset_, dtype=np.float64).copy(),
             stats={"insertions": int(c[K.C_INSERTIONS]), "removals": int(c[K.C_REMOVALS]),
-                   "r_min": self.r_min_, "cell": float(self._cell)})
+                   "r_min": self.r_min_, "cell": float(self._cell)},
+            boundary_stable=self.boundary_stable_)
 
     def link_types_(self) -> np.ndarray:
         """Link type (soam_core.linktypes code) of every unit, computed afresh, compacted."""

@@ -124,8 +124,12 @@ class SOAMParams:
     face_completion: bool = _choice(False, (False, True),
                                     "Close a triangle whose third edge is missing when a "
                                     "signal witnesses it (lab code option).")
-    boundary_stable: bool = _choice(False, (False, True),
-                                    "Count BOUNDARY units as stable (open surfaces).")
+    boundary_stable: bool | str = _choice(
+        "auto", ("auto", False, True),
+        "Count BOUNDARY units as stable: an open surface's border is a legitimate end "
+        "state. auto = yes for inputs known to have a boundary (a mesh with edges on one "
+        "face only, an open built-in shape, a point cloud run with --open), no otherwise, "
+        "so closed inputs run exactly as with false.")
     inactivity_limit: int = _num(50000, 0, 10**9, "T_inact",
                                  "Delete units that have not won for this many signals "
                                  "(0 = never).", integer=True)
@@ -175,6 +179,13 @@ class SOAMParams:
         if unknown:
             raise ParameterError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
         return dataclasses.replace(self, **changes)
+
+    def boundary_stable_for(self, has_boundary: bool | None) -> bool:
+        """``boundary_stable`` resolved for an input that has a boundary or not
+        (None: unknown, taken as closed)."""
+        if self.boundary_stable == "auto":
+            return bool(has_boundary)
+        return bool(self.boundary_stable)
 
     @property
     def alpha_r(self) -> float:

@@ -22,7 +22,7 @@ from .sources import Source
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
 
-__all__ = ["make_model", "feed", "run", "finish", "RunResult"]
+__all__ = ["make_model", "feed", "run", "finish", "RunResult", "topology_text"]
 
 
 def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
@@ -31,6 +31,7 @@ def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
     p = params or SOAMParams()
     m = SOAM(p, random_state=seed, brute_force=brute_force, capacity=capacity,
              frame=(source.scale, np.asarray(source.offset, dtype=np.float64)))
+    m.has_boundary = bool(source.has_boundary)  # resolves boundary_stable="auto"
     if p.r_min_spacing > 0 and source.spacing:
         m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
     return m
@@ -81,9 +82,15 @@ class RunResult:
             "components": t.n_components,
             "genus": t.genus,
             "closed": t.closed,
+            "boundary_loops": t.boundary_loops,
+            "surface": t.manifold,
+            "classes": [list(c.key()) for c in t.components] if t.dim == 2 else None,
+            "boundary_stable": self.snapshot.boundary_stable,
             "reference": None if ref is None else {
                 "euler": ref.euler, "orientable": ref.orientable,
-                "components": ref.n_components, "genus": ref.genus},
+                "components": ref.n_components, "genus": ref.genus,
+                "boundary_loops": ref.boundary_loops,
+                "classes": [list(c.key()) for c in ref.components]},
             "homeomorphic": self.homeomorphic,
             "counts": s.counts_by_name(),
             "seconds": round(self.seconds, 3),
@@ -95,14 +102,13 @@ class RunResult:
 
     def verdict(self) -> str:
         r = self.report()
-        g = "-" if r["genus"] is None else r["genus"]
         h = {True: "yes", False: "NO", None: "n/a (no reference)"}[r["homeomorphic"]]
         head = "converged" if r["converged"] else "NOT converged"
         line = (f"{self.source.name}: {head} after {r['signals']:,} signals, {r['units']} units, "
-                f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
-                f"genus {g}, homeomorphic to the input: {h}")
-        if r["reference"] and r["homeomorphic"] is False and r["converged"]:
-            line += f" (input χ = {r['reference']['euler']})"
+                f"{topology_text(r)}, homeomorphic to the input: {h}")
+        ref = r["reference"]
+        if ref and r["homeomorphic"] is False and r["converged"]:
+            line += f" (input {topology_text(ref)})"
         return line
 
     def save_network(self, path) -> None:
@@ -111,6 +117,19 @@ class RunResult:
         s = self.snapshot
         save_network(path, s.original_positions(), s.edges, self.triangles, s.states,
                      self.params.dim, firing=s.firing, thresholds=s.thresholds)
+
+
+def topology_text(r: dict) -> str:
+    """"χ = 1, orientable, 1 boundary loop, genus 0" from a report (or its
+    ``reference``); the loops only for surfaces that have some, or an
+    open input."""
+    g = "-" if r.get("genus") is None else r["genus"]
+    text = f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}"
+    ref = r.get("reference") or {}
+    b = r.get("boundary_loops") or 0
+    if b or ref.get("boundary_loops"):
+        text += f", {b} boundary loop{'' if b == 1 else 's'}"
+    return f"{text}, genus {g}"
 
 
 def diagnose(snapshot: Snapshot, history: list) -> dict:
@@ -164,9 +183,10 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     snap = model.snapshot()
     lt = model.link_types_()
     fresh = lt == K.LINK_SPHERE  # the link, computed now, is a disk's
+    bstable = model.boundary_stable_
     stable = np.isin(snap.states, [UnitState.PATCH] +
-                     ([UnitState.BOUNDARY] if params.boundary_stable else []))
-    if params.boundary_stable:
+                     ([UnitState.BOUNDARY] if bstable else []))
+    if bstable:
         fresh = fresh | (lt == K.LINK_HALF_SPHERE)
     verified = bool(snap.n_units > 0 and fresh.all() and stable.all())
     converged = bool(model.converged_ and verified)
@@ -227,6 +247,8 @@ def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
     """
     p = params or SOAMParams()
     m = model or make_model(source, p, seed=seed)
+    if m.has_boundary is None:
+        m.has_boundary = bool(source.has_boundary)
     rng = np.random.default_rng(seed)
     history = []
     t0 = time.perf_counter()

@@ -51,6 +51,9 @@ class Snapshot:
         Signal at which all units were first stable, or -1.
     params : SOAMParams
         Parameters in force.
+    boundary_stable : bool
+        BOUNDARY units count as stable in this run (``params.boundary_stable``
+        with "auto" resolved for the input).
     scale, offset : float, (d,) float64
         ``original = positions / scale + offset``.
     """
@@ -70,6 +73,7 @@ class Snapshot:
     scale: float
     offset: np.ndarray
     stats: Mapping[str, float]
+    boundary_stable: bool = False
 
     @classmethod
     def build(cls, **kw) -> "Snapshot":
@@ -93,7 +97,7 @@ class Snapshot:
         n = self.n_units
         if n == 0:
             return 0.0
-        st = self.counts[6] + (self.counts[5] if self.params.boundary_stable else 0)
+        st = self.counts[6] + (self.counts[5] if self.boundary_stable else 0)
         return float(st) / n
 
     def counts_by_name(self) -> dict[str, int]:

@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .topology import Component, Topology, analyse
+from .topology import Component, Topology, analyse, surface_genus
 
 __all__ = ["Source", "PointSetSource", "MeshSource", "ShapeSource", "SHAPES", "make_shape",
            "BOX_SIDE"]
@@ -49,6 +49,10 @@ class Source:
     expect_manifold : bool
         False for inputs that are not a manifold in their space (the Klein
         bottle immersed in R^3): no run is expected to converge.
+    has_boundary : bool
+        The input is a surface with boundary (a mesh with edges on one face
+        only, an open built-in shape, or a point cloud said to be open):
+        ``boundary_stable="auto"`` then counts BOUNDARY units as stable.
     """
 
     name: str = "source"
@@ -60,6 +64,7 @@ class Source:
     spacing: float | None = None
     n_points: int | None = None
     expect_manifold: bool = True
+    has_boundary: bool = False
     faces: np.ndarray | None = None
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -88,6 +93,7 @@ class Source:
     def describe(self) -> dict:
         return {"name": self.name, "ambient_dim": self.ambient_dim, "dim_hint": self.dim_hint,
                 "points": self.n_points, "spacing": self.spacing,
+                "has_boundary": bool(self.has_boundary),
                 "scale": self.scale, "offset": np.asarray(self.offset).tolist()}
 
 
@@ -188,6 +194,7 @@ class MeshSource(PointSetSource):
         ref = analyse(len(V), np.zeros((0, 2), np.int64), F, 2)
         super().__init__(V, name=name, dim_hint=2, reference=ref, lfs=lfs)
         self.faces = F
+        self.has_boundary = ref.boundary_loops > 0
         if V.shape[1] == 3:
             from .lfs import vertex_normals
 
@@ -250,7 +257,7 @@ class ShapeSpec:
     ambient: int
     fn: Callable  # (u[, v]) arrays -> (n, ambient) points
     ranges: tuple  # ((u0,u1)[, (v0,v1)])
-    reference: tuple  # per component (euler, orientable)
+    reference: tuple  # per component (euler, orientable[, boundary loops])
     manifold: bool = True
 
 
@@ -277,6 +284,20 @@ def _klein4(u, v, R=1.0, r=0.5):
                      r * np.sin(v) * np.cos(u / 2), r * np.sin(v) * np.sin(u / 2)], axis=-1)
 
 
+def _cylinder(u, v):
+    return np.stack([np.cos(u), np.sin(u), v], axis=-1)
+
+
+def _annulus(u, v):
+    return np.stack([v * np.cos(u), v * np.sin(u), np.zeros_like(u)], axis=-1)
+
+
+def _moebius(u, v):
+    # a strip of half-width |v| ≤ 0.35 round the unit circle, half a twist
+    w = 1.0 + v * np.cos(u / 2)
+    return np.stack([w * np.cos(u), w * np.sin(u), v * np.sin(u / 2)], axis=-1)
+
+
 def _klein3(u, v, a=2.0):
     # the "figure-8" immersion in R^3, which intersects itself along a circle
     c, s = np.cos(u / 2), np.sin(u / 2)
@@ -299,6 +320,18 @@ SHAPES: dict[str, ShapeSpec] = {
     "klein3d": ShapeSpec("klein3d", "Klein bottle immersed in R^3: not a manifold there "
                          "([P09] Fig. 13)", 2, 3, _klein3, ((0, TWO_PI), (0, TWO_PI)),
                          ((0, False),), manifold=False),
+    # surfaces with boundary: reference (χ, orientable, boundary loops)
+    "hemisphere": ShapeSpec("hemisphere", "upper unit hemisphere, open at the equator "
+                            "(a disk: χ = 1, 1 boundary loop)", 2, 3, _sphere,
+                            ((0, TWO_PI), (0, np.pi / 2)), ((1, True, 1),)),
+    "cylinder": ShapeSpec("cylinder", "open cylinder, radius 1, height 2 (χ = 0, 2 boundary "
+                          "loops)", 2, 3, _cylinder, ((0, TWO_PI), (-1.0, 1.0)),
+                          ((0, True, 2),)),
+    "annulus": ShapeSpec("annulus", "flat annulus, radii 0.4 and 1, in R^3 (χ = 0, 2 boundary "
+                         "loops)", 2, 3, _annulus, ((0, TWO_PI), (0.4, 1.0)), ((0, True, 2),)),
+    "moebius": ShapeSpec("moebius", "Möbius strip, width 0.7 round the unit circle "
+                         "(non-orientable, χ = 0, 1 boundary loop)", 2, 3, _moebius,
+                         ((0, TWO_PI), (-0.35, 0.35)), ((0, False, 1),)),
 }
 
 
@@ -313,10 +346,13 @@ class ShapeSource(Source):
         self.ambient_dim = spec.ambient
         self.dim_hint = spec.dim
         self.expect_manifold = spec.manifold
-        comps = tuple(Component(0, 0, 0, e, o, True, None if spec.dim == 1 else
-                                ((2 - e) // 2 if o else 2 - e)) for e, o in spec.reference)
-        self.reference = Topology(spec.dim, 0, 0, 0, sum(e for e, _ in spec.reference),
-                                  all(o for _, o in spec.reference), True, comps)
+        ref = [(int(x[0]), bool(x[1]), int(x[2]) if len(x) > 2 else 0) for x in spec.reference]
+        comps = tuple(Component(0, 0, 0, e, o, b == 0,
+                                None if spec.dim == 1 else surface_genus(e, o, b), b, True)
+                      for e, o, b in ref)
+        self.reference = Topology(spec.dim, 0, 0, 0, sum(e for e, _, _ in ref),
+                                  all(o for _, o, _ in ref), all(b == 0 for _, _, b in ref), comps)
+        self.has_boundary = any(b > 0 for _, _, b in ref)
         g = self._grid(200)
         P = spec.fn(*g)
         self._jac_max = 1.05 * self._jacobian(*g).max()

@@ -1,9 +1,14 @@
-"""Simplicial complexes from connection graphs: triangles, χ, orientability, genus.
+"""Simplicial complexes from connection graphs: triangles, χ, orientability, boundary, genus.
 
 A SOAM's complex is the clique complex of its connection graph truncated at
 dimension 2 (spec §5.1, A7): its triangles are the 3-cliques.  The same
 functions analyse an input mesh, whose own χ, orientability and components
 are the reference a reconstruction is compared with ([P09] §V).
+
+A compact connected surface is classified by its χ, its orientability and
+its number of boundary loops b: orientable of genus g = (2 − χ − b) / 2, or
+non-orientable with k = 2 − χ − b crosscaps (a disk: χ 1, b 1; a Möbius
+strip: χ 0, non-orientable, b 1, k 1).
 """
 
 from __future__ import annotations
@@ -16,7 +21,8 @@ from numba import njit
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["triangles_from_edges", "orient_triangles", "Topology", "analyse", "homeomorphic"]
+__all__ = ["triangles_from_edges", "orient_triangles", "Component", "Topology", "analyse",
+           "homeomorphic", "surface_genus"]
 
 
 def _csr(n: int, edges: np.ndarray):
@@ -150,6 +156,12 @@ def orient_triangles(tris: np.ndarray) -> tuple[np.ndarray, bool]:
 
 @dataclass(frozen=True)
 class Component:
+    """One connected component.  ``manifold``: a surface, possibly with boundary
+    (every edge on one or two triangles, every vertex's link one path or one
+    cycle); for a curve, a closed curve.  ``boundary_loops``: the cycles of
+    edges that lie on one triangle only.  ``genus`` (for a surface: g if
+    orientable, the crosscap number k if not) is None unless ``manifold``."""
+
     vertices: int
     edges: int
     faces: int
@@ -157,9 +169,12 @@ class Component:
     orientable: bool
     closed: bool
     genus: int | None
+    boundary_loops: int = 0
+    manifold: bool = True
 
-    def key(self) -> tuple[int, bool]:
-        return (self.euler, self.orientable)
+    def key(self) -> tuple[int, bool, int]:
+        """What classifies a compact surface: (χ, orientable, boundary loops)."""
+        return (self.euler, self.orientable, self.boundary_loops)
 
 
 @dataclass(frozen=True)
@@ -180,9 +195,19 @@ class Topology:
         return len(self.components)
 
     @property
+    def boundary_loops(self) -> int:
+        """Boundary loops over all components (0 for a closed surface)."""
+        return int(sum(c.boundary_loops for c in self.components))
+
+    @property
+    def manifold(self) -> bool:
+        """Every component is a surface (possibly with boundary) or a closed curve."""
+        return bool(self.components) and all(c.manifold for c in self.components)
+
+    @property
     def genus(self) -> int | None:
-        """Sum of the closed components' genera (None if any is open or a curve)."""
-        if self.dim != 2 or not self.closed:
+        """Sum of the components' genera (None if any is not a surface, or a curve)."""
+        if self.dim != 2 or not self.manifold:
             return None
         return int(sum(c.genus for c in self.components))
 
@@ -193,6 +218,8 @@ class Topology:
             "components": self.n_components,
             "genus": self.genus,
             "closed": self.closed,
+            "boundary_loops": self.boundary_loops,
+            "manifold": self.manifold,
             "vertices": self.vertices,
             "edges": self.edges,
             "faces": self.faces,
@@ -200,18 +227,26 @@ class Topology:
         }
 
 
-def _genus(euler: int, orientable: bool) -> int:
-    return (2 - euler) // 2 if orientable else 2 - euler
+def surface_genus(euler: int, orientable: bool, boundary_loops: int = 0) -> int | None:
+    """g = (2 − χ − b) / 2 if orientable, k = 2 − χ − b crosscaps if not
+    (None when no compact surface has these numbers)."""
+    d = 2 - int(euler) - int(boundary_loops)
+    if orientable:
+        return d // 2 if d >= 0 and d % 2 == 0 else None
+    return d if d >= 1 else None
 
 
 def analyse(n_vertices: int, edges: np.ndarray, triangles: np.ndarray | None, dim: int) -> Topology:
-    """χ, orientability, closedness and genus, per connected component.
+    """χ, orientability, closedness, boundary loops and genus, per connected component.
 
     For ``dim == 1`` the complex is the graph itself: a component is closed
     when every vertex has degree 2 (a closed curve, χ = 0).  For ``dim == 2``
     it is the triangles plus their edges and vertices (edges not on any
-    triangle count too); a component is closed when every edge lies on
-    exactly two triangles and every vertex's triangle fan is one cycle.
+    triangle count too); a component is a surface (``manifold``) when every
+    edge lies on one or two triangles and every vertex's link is one path or
+    one cycle, and closed when moreover every edge lies on exactly two
+    triangles and every vertex's triangle fan is one cycle.  Its boundary
+    loops are the connected pieces of the edges on one triangle only.
     """
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     t = np.zeros((0, 3), dtype=np.int64) if triangles is None else np.asarray(triangles, np.int64)
@@ -233,12 +268,15 @@ def analyse(n_vertices: int, edges: np.ndarray, triangles: np.ndarray | None, di
         for c in range(nc):
             closed = bool(np.all(degree[label == c] == 2))
             eu = int(vcount[c] - ecount[c])
-            comps.append(Component(int(vcount[c]), int(ecount[c]), 0, eu, True, closed, None))
+            comps.append(Component(int(vcount[c]), int(ecount[c]), 0, eu, True, closed, None,
+                                   0, closed))
         return Topology(1, n, len(e), 0, int(n - len(e)), True,
                         all(c.closed for c in comps), tuple(comps))
     fcount = np.bincount(label[t[:, 0]], minlength=nc) if len(t) else np.zeros(nc, int)
     orient_ok = np.ones(nc, dtype=bool)
     closed_ok = np.ones(nc, dtype=bool)
+    manifold_ok = np.zeros(nc, dtype=bool)
+    loops = np.zeros(nc, dtype=np.int64)
     if len(t):
         uniq, eid, direction = _edge_incidence(t)
         _, tcomp, orientable = _orient_bfs(len(t), eid, direction, len(uniq))
@@ -249,29 +287,90 @@ def analyse(n_vertices: int, edges: np.ndarray, triangles: np.ndarray | None, di
         per_edge = np.bincount(eid, minlength=len(uniq))
         bad_e = uniq[per_edge != 2]
         closed_ok[np.unique(label[bad_e[:, 0]])] = False
-        # edges of the graph not on any triangle make a component non-closed
-        tri_edge_set = {tuple(x) for x in uniq.tolist()} if len(uniq) < 2_000_000 else None
-        if tri_edge_set is not None and len(e) != len(uniq):
-            for x in e.tolist():
-                if tuple(x) not in tri_edge_set:
-                    closed_ok[label[x[0]]] = False
+        # edges of the graph not on any triangle: neither closed nor a surface
+        manifold_ok[:] = True
+        if len(e) != len(uniq):
+            lone = ~np.isin(e[:, 0] * n + e[:, 1], uniq[:, 0] * n + uniq[:, 1])
+            closed_ok[np.unique(label[e[lone, 0]])] = False
+            manifold_ok[np.unique(label[e[lone, 0]])] = False
+        manifold_ok[np.unique(label[uniq[per_edge > 2][:, 0]])] = False
+        # boundary loops: pieces of the graph of the edges on one triangle
+        be = uniq[per_edge == 1]
+        if len(be):
+            gb = coo_matrix((np.ones(len(be)), (be[:, 0], be[:, 1])), shape=(n, n))
+            _, blab = connected_components(gb, directed=False)
+            bv = np.unique(be.ravel())
+            pieces = np.unique(np.stack([label[bv], blab[bv]], axis=1), axis=0)
+            loops = np.bincount(pieces[:, 0], minlength=nc)
         # vertex fans: in a closed surface, faces around v = edges around v
         fan_f = np.bincount(t.ravel(), minlength=n)
         bad_v = (fan_f != degree) | (degree < 3)
         # a single fan cycle: the link (edges opposite v) is connected
         closed_ok[np.unique(label[bad_v])] = False
         closed_ok &= _fans_connected(n, t, label, nc)
+        # a surface with boundary: every vertex's link one path or one cycle
+        bad_link = _links(n, t)
+        bad_link |= np.bincount(t.ravel(), minlength=n) == 0  # a vertex on no triangle
+        manifold_ok[np.unique(label[bad_link])] = False
     else:
         closed_ok[:] = False
     for c in range(nc):
         eu = int(vcount[c] - ecount[c] + fcount[c])
         closed = bool(closed_ok[c] and fcount[c] > 0)
+        man = bool((manifold_ok[c] or closed) and fcount[c] > 0)
+        b = 0 if closed else int(loops[c])
+        g = surface_genus(eu, bool(orient_ok[c]), b) if man else None
         comps.append(Component(int(vcount[c]), int(ecount[c]), int(fcount[c]), eu,
-                               bool(orient_ok[c]), closed,
-                               _genus(eu, bool(orient_ok[c])) if closed else None))
+                               bool(orient_ok[c]), closed, g, b, man and g is not None))
     comps.sort(key=lambda c: -c.vertices)
     return Topology(2, n, len(e), len(t), int(n - len(e) + len(t)), bool(orient_ok.all()),
                     all(c.closed for c in comps), tuple(comps))
+
+
+def _links(n, t) -> np.ndarray:
+    """Per vertex: True if its link (the edges opposite it) is neither one path
+    nor one cycle (vertices on no triangle: False)."""
+    v = t.ravel()
+    opp = np.stack([t[:, [1, 2]], t[:, [2, 0]], t[:, [0, 1]]], axis=1).reshape(-1, 2)
+    order = np.argsort(v, kind="stable")
+    starts = np.searchsorted(v[order], np.arange(n + 1))
+    return _link_check(starts, np.ascontiguousarray(opp[order]))
+
+
+@njit(cache=True)
+def _link_check(starts, opp):
+    n = starts.shape[0] - 1
+    bad = np.zeros(n, dtype=np.bool_)
+    for v in range(n):
+        a, b = starts[v], starts[v + 1]
+        m = b - a
+        if m == 0:
+            continue
+        # the link's vertices, their degrees, and its pieces (a small union-find)
+        ids = np.unique(opp[a:b].ravel())
+        k = ids.shape[0]
+        deg = np.zeros(k, dtype=np.int64)
+        root = np.arange(k)
+        for i in range(m):
+            x = np.searchsorted(ids, opp[a + i, 0])
+            y = np.searchsorted(ids, opp[a + i, 1])
+            deg[x] += 1
+            deg[y] += 1
+            while root[x] != x:
+                x = root[x]
+            while root[y] != y:
+                y = root[y]
+            if x != y:
+                root[x] = y
+        pieces = 0
+        for i in range(k):
+            if root[i] == i:
+                pieces += 1
+        one_piece = pieces == 1 and deg.max() <= 2
+        # a connected graph of degree ≤ 2 is a cycle (m = k ≥ 3) or a path (m = k − 1)
+        if not one_piece or not ((m == k and k >= 3) or m == k - 1):
+            bad[v] = True
+    return bad
 
 
 def _fans_connected(n, t, label, nc) -> np.ndarray:
@@ -324,12 +423,19 @@ def _fan_check(starts, opp):
     return bad
 
 
-def homeomorphic(result: Topology, reference: Topology | Sequence[tuple[int, bool]] | None) -> bool | None:
-    """Same χ and orientability per closed component ([P09] §V), or None without a reference."""
+def homeomorphic(result: Topology, reference: Topology | Sequence[tuple] | None) -> bool | None:
+    """Same classes of compact surface as the reference, component by component:
+    the multisets of (χ, orientable, boundary loops) agree ([P09] §V, extended
+    to surfaces with boundary), and every component of ``result`` is a surface
+    (a closed curve, for curves).  None without a reference.  A reference given
+    as tuples has (χ, orientable[, boundary loops]) per component."""
     if reference is None:
         return None
-    if not result.closed:
+    if not result.components or not all(c.manifold for c in result.components):
+        return False
+    if result.dim == 1 and not result.closed:
         return False
     ref = (sorted(c.key() for c in reference.components) if isinstance(reference, Topology)
-           else sorted(tuple(x) for x in reference))
+           else sorted((int(x[0]), bool(x[1]), int(x[2]) if len(x) > 2 else 0)
+                       for x in reference))
     return sorted(c.key() for c in result.components) == ref
