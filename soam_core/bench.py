@@ -63,9 +63,9 @@ CONNECT_TIMEOUT = 15.0
 #: The columns of ``results.csv`` (the swept parameters are inserted after ``params``).
 CSV_COLUMNS = (
     "job", "input", "path", "seed", "params", "status", "vertices", "ref_euler",
-    "ref_orientable", "ref_genus", "ref_components", "dim", "converged", "homeomorphic",
-    "first_convergence", "signals", "units", "edges", "triangles", "euler", "orientable",
-    "genus", "components", "symptom", "seconds", "signals_per_second", "reason", "chart",
+    "ref_orientable", "ref_genus", "ref_components", "ref_boundary_loops", "dim", "converged",
+    "homeomorphic", "first_convergence", "signals", "units", "edges", "triangles", "euler",
+    "orientable", "genus", "components", "boundary_loops", "symptom", "seconds", "signals_per_second", "reason", "chart",
     "mesh",
 )
 #: Columns that depend only on (input, seed, parameters), not on the machine.
@@ -92,6 +92,7 @@ class Job:
     pset: int          # index of the parameter set (0-based)
     max_signals: int
     sampling: str = "vertices"
+    open: bool = False  # --open: the input has a boundary (point clouds)
 
     @property
     def params_label(self) -> str:
@@ -150,10 +151,12 @@ def run_job(job: Job) -> dict:
         row.update(vertices=src.n_points, ref_euler=None if ref is None else ref.euler,
                    ref_orientable=None if ref is None else ref.orientable,
                    ref_genus=None if ref is None else ref.genus,
-                   ref_components=None if ref is None else ref.n_components)
+                   ref_components=None if ref is None else ref.n_components,
+                   ref_boundary_loops=None if ref is None else ref.boundary_loops)
         if "dim" not in over:
             p = p.replace(dim=src.dim_hint)
-        res = runner.run(src, p, seed=job.seed, max_signals=job.max_signals)
+        res = runner.run(src, p, seed=job.seed, max_signals=job.max_signals,
+                         has_boundary=True if job.open else None)
         rep = res.report()
         row.update(
             dim=p.dim, converged=rep["converged"],
@@ -161,6 +164,7 @@ def run_job(job: Job) -> dict:
             signals=rep["signals"], units=rep["units"], edges=rep["edges"],
             triangles=rep["triangles"], euler=rep["euler"], orientable=rep["orientable"],
             genus=rep["genus"], components=rep["components"],
+            boundary_loops=rep["boundary_loops"],
             symptom=(rep.get("diagnosis") or {}).get("symptom"),
             seconds=rep["seconds"], signals_per_second=rep["signals_per_second"],
             counts=rep["counts"], params_used=rep["params"], diagnosis=rep.get("diagnosis"),
@@ -219,7 +223,7 @@ def _parse_value(name: str, text: str, md) -> Any:
     t = text.strip()
     if "choices" in md:
         choices = md["choices"]
-        if all(isinstance(c, bool) for c in choices):
+        if any(c is True for c in choices):
             if t.lower() in _TRUE:
                 return True
             if t.lower() in _FALSE:
@@ -312,13 +316,14 @@ def expand_inputs(specs: Iterable[str]) -> list[str]:
 
 
 def make_jobs(inputs: list[str], seeds: list[int], psets: list[tuple], *, preset_name: str,
-              max_signals: int, sampling: str = "vertices") -> list[Job]:
+              max_signals: int, sampling: str = "vertices",
+              open_surface: bool = False) -> list[Job]:
     combos = [(i, k, s) for i in inputs for k in range(len(psets)) for s in seeds]
     width = max(3, len(str(len(combos))))
     return [Job(index=n, id=f"{n + 1:0{width}d}", input=i,
                 label=Path(i).name if i not in SHAPES or os.path.exists(i) else i,
                 seed=s, preset=preset_name, overrides=psets[k], pset=k,
-                max_signals=max_signals, sampling=sampling)
+                max_signals=max_signals, sampling=sampling, open=open_surface)
             for n, (i, k, s) in enumerate(combos)]
 
 
@@ -552,7 +557,12 @@ def _verdict(row: dict) -> str:
         row["homeomorphic"]]
     head = (f"converged after {row['first_convergence']:,} signals" if row["converged"]
             else f"NOT converged in {row['signals']:,} signals")
-    return f"{head}, {row['units']} units, χ = {row['euler']}, {h} ({row['seconds']:.1f} s)"
+    loops = ""
+    if row.get("boundary_loops") or row.get("ref_boundary_loops"):
+        b = row.get("boundary_loops") or 0
+        loops = f", {b} boundary loop{'' if b == 1 else 's'}"
+    return (f"{head}, {row['units']} units, χ = {row['euler']}{loops}, {h} "
+            f"({row['seconds']:.1f} s)")
 
 
 def _hms(s: float) -> str:
@@ -733,8 +743,9 @@ def summary_markdown(rows: list[dict], psets: list[tuple], meta: dict, *, wall: 
         if len(with_ref) != len(sub):
             line += f"; {len(sub) - len(with_ref)} runs have no reference topology"
         L.append(line)
-    L += ["", "Homeomorphic: converged, and the same χ and orientability per component as "
-              "the input ([P09] §V). Median signals: to first convergence, over converged runs; "
+    L += ["", "Homeomorphic: converged, every component a surface, and the same χ, "
+              "orientability and number of boundary loops (loops) per component as the input "
+              "([P09] §V). Median signals: to first convergence, over converged runs; "
               "median units: final, over converged runs. A failed run counts as not "
               "homeomorphic.", ""]
     bad = [r for r in rows if r["status"] == "failed"]
@@ -743,6 +754,18 @@ def summary_markdown(rows: list[dict], psets: list[tuple], meta: dict, *, wall: 
         for r in bad:
             reason = str(r.get("reason") or "").replace("|", "\\|").replace("\n", " ")
             L.append(f"| {r['job']} | {r['input']} | {r['seed']} | {reason} |")
+        L.append("")
+    wrong = [r for r in rows if r["status"] == "ok" and r["converged"]
+             and r["homeomorphic"] is False]
+    if wrong:
+        L += ["## Converged but not homeomorphic", "", "| job | input | seed | χ | loops | "
+              "orientable | input χ | input loops | input orientable |",
+              "|---|---|---:|---:|---:|---|---:|---:|---|"]
+        for r in wrong:
+            L.append(f"| {r['job']} | {r['input']} | {r['seed']} | {r['euler']} | "
+                     f"{r.get('boundary_loops')} | {_fmt_value(r['orientable'])} | "
+                     f"{r['ref_euler']} | {r.get('ref_boundary_loops')} | "
+                     f"{_fmt_value(r['ref_orientable'])} |")
         L.append("")
     nc = [r for r in rows if r["status"] == "ok" and not r["converged"]]
     if nc:
@@ -757,9 +780,9 @@ def summary_markdown(rows: list[dict], psets: list[tuple], meta: dict, *, wall: 
 
 
 def _input_table(rows: list[dict]) -> list[str]:
-    L = ["| input | vertices | genus | χ | converged | homeomorphic | median signals | "
+    L = ["| input | vertices | genus | χ | loops | converged | homeomorphic | median signals | "
          "median units | median s |",
-         "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     groups: dict[str, list[dict]] = {}
     for r in rows:
         groups.setdefault(r["path"], []).append(r)
@@ -773,6 +796,8 @@ def _input_table(rows: list[dict]) -> list[str]:
         vert = next((r["vertices"] for r in g if r["vertices"] is not None), None)
         genus = "–" if ref is None or ref["ref_genus"] is None else str(ref["ref_genus"])
         chi = "–" if ref is None else str(ref["ref_euler"])
+        loops = "–" if ref is None or ref.get("ref_boundary_loops") is None else str(
+            ref["ref_boundary_loops"])
         hs = [r for r in done if r["status"] != "ok" or r["homeomorphic"] is not None]
         h = f"{sum(1 for r in hs if r['homeomorphic'])}/{len(hs)}" if hs else "n/a"
         extra = []
@@ -786,6 +811,7 @@ def _input_table(rows: list[dict]) -> list[str]:
         med_s = _median(r["seconds"] for r in conv)
         L.append(f"| {name}{' (' + ', '.join(extra) + ')' if extra else ''} | "
                  f"{'sampled' if vert is None and ok else _fmt_int(vert)} | {genus} | {chi} | "
+                 f"{loops} | "
                  f"{len(conv)}/{len(done)} | {h} | "
                  f"{_fmt_int(_median(r['first_convergence'] for r in conv))} | "
                  f"{_fmt_int(_median(r['units'] for r in conv))} | "
@@ -837,6 +863,10 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    help="output folder (created; default: bench_out)")
     p.add_argument("--sampling", default="vertices", choices=("vertices", "surface"),
                    help="draw mesh vertices (the paper's protocol) or points on the faces")
+    p.add_argument("--open", action="store_true",
+                   help="the inputs are surfaces with boundary: BOUNDARY units are a "
+                        "legitimate end state (for point clouds; meshes with boundary edges "
+                        "and the open built-in shapes are recognised without it)")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 1 also if a run did not converge or is not "
                         "homeomorphic to its input")
@@ -876,7 +906,8 @@ def main(args: argparse.Namespace) -> int:
         return EXIT_USAGE
 
     jobs = make_jobs(inputs, seeds, psets, preset_name=args.preset,
-                     max_signals=args.max_signals, sampling=args.sampling)
+                     max_signals=args.max_signals, sampling=args.sampling,
+                     open_surface=bool(getattr(args, "open", False)))
     workers = min(args.workers or _cpu_count(), len(jobs))
     executor = (f"Dask cluster at {args.scheduler}" if args.scheduler
                 else f"{workers} local worker process{'es' if workers != 1 else ''}")
@@ -888,6 +919,7 @@ def main(args: argparse.Namespace) -> int:
     meta = {"soam_version": __version__, "command": command,
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "preset": args.preset,
             "max_signals": args.max_signals, "sampling": args.sampling, "seeds": seeds,
+            "open": bool(getattr(args, "open", False)),
             "n_inputs": len(inputs), "n_jobs": len(jobs), "executor": executor}
     outputs = Outputs(out, jobs, psets, meta)
     by_index = {j.index: j for j in jobs}

@@ -1,7 +1,7 @@
 """The ``soam`` command line: headless runs, the built-in shapes, batch benchmarks.
 
     soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--max-signals N]
-                   [--sampling vertices|surface] [--out FILE] [--report FILE.json]
+                   [--sampling vertices|surface] [--open] [--out FILE] [--report FILE.json]
     soam shapes
     soam bench INPUTS... (see ``soam bench --help``)
 
@@ -90,7 +90,7 @@ def cmd_run(args) -> int:
     progress = _Progress()
     try:
         result = run(source, params, seed=args.seed, max_signals=args.max_signals,
-                     progress=progress)
+                     progress=progress, has_boundary=True if args.open else None)
     finally:
         progress.close()
     report = result.report()
@@ -112,8 +112,9 @@ def cmd_run(args) -> int:
 def cmd_shapes(args) -> int:
     width = max(map(len, SHAPES))
     for name, spec in SHAPES.items():
-        kind = "curve" if spec.dim == 1 else "surface"
-        print(f"{name:<{width}}  {kind:<7}  R^{spec.ambient}  {spec.description}")
+        kind = "curve" if spec.dim == 1 else ("open surface" if any(
+            len(x) > 2 and x[2] for x in spec.reference) else "surface")
+        print(f"{name:<{width}}  {kind:<12}  R^{spec.ambient}  {spec.description}")
     return 0
 
 
@@ -141,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--sampling", choices=("vertices", "surface"), default="vertices",
                    help="meshes: draw the vertices (the paper's protocol) or fresh points on "
                    "the triangles")
+    r.add_argument("--open", action="store_true",
+                   help="the input is a surface with boundary: BOUNDARY units are a "
+                   "legitimate end state (for point clouds; meshes with boundary edges and "
+                   "the open built-in shapes are recognised without it)")
     r.add_argument("--out", metavar="FILE", help="write the network (.ply with states, .obj)")
     r.add_argument("--report", metavar="FILE.json", help="write the JSON report")
     r.set_defaults(func=cmd_run)

@@ -26,12 +26,17 @@ __all__ = ["make_model", "feed", "run", "finish", "RunResult", "topology_text"]
 
 
 def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
-               brute_force: bool = False, capacity: int = 1024) -> SOAM:
-    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked)."""
+               brute_force: bool = False, capacity: int = 1024,
+               has_boundary: bool | None = None) -> SOAM:
+    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked).
+
+    ``has_boundary`` (None: the source's own :attr:`~Source.has_boundary`)
+    resolves ``boundary_stable="auto"``; True for a point cloud of an open
+    surface (``--open``)."""
     p = params or SOAMParams()
     m = SOAM(p, random_state=seed, brute_force=brute_force, capacity=capacity,
              frame=(source.scale, np.asarray(source.offset, dtype=np.float64)))
-    m.has_boundary = bool(source.has_boundary)  # resolves boundary_stable="auto"
+    m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
     if p.r_min_spacing > 0 and source.spacing:
         m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
     return m
@@ -240,15 +245,17 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
 def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
         max_signals: int = 3_000_000, batch: int = 50_000,
         progress: Callable[[SOAM, float], None] | None = None,
-        model: SOAM | None = None) -> RunResult:
+        model: SOAM | None = None, has_boundary: bool | None = None) -> RunResult:
     """Grow a SOAM on ``source`` until all units are stable or ``max_signals``.
 
     ``progress(model, elapsed_seconds)`` is called after every batch.
+    ``has_boundary``: see :func:`make_model` (a given ``model`` without its
+    own setting takes the source's).
     """
     p = params or SOAMParams()
-    m = model or make_model(source, p, seed=seed)
+    m = model or make_model(source, p, seed=seed, has_boundary=has_boundary)
     if m.has_boundary is None:
-        m.has_boundary = bool(source.has_boundary)
+        m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
     rng = np.random.default_rng(seed)
     history = []
     t0 = time.perf_counter()

@@ -20,6 +20,7 @@ from qtpy import QtCore, QtGui, QtWidgets
 import soam_core as sc
 from soam_core.export import ExportError, atomic_write_text
 from soam_core.io import INPUT_EXTENSIONS
+from soam_core.runner import topology_text
 
 from . import _assets
 from ._cputime import DrawClock
@@ -580,9 +581,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _on_run_finished(self, result):
         r = result.report()
         self._topology = (result.snapshot.signals, result.topology)
-        g = "–" if r["genus"] is None else r["genus"]
-        topo = (f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
-                f"genus {g}")
+        topo = topology_text(r)  # χ, orientability, boundary loops if any, genus
         if r["converged"]:
             h = r["homeomorphic"]
             if h is True:
@@ -591,7 +590,7 @@ class MainWindow(QtWidgets.QMainWindow):
             elif h is False:
                 ref = r["reference"]
                 txt, bg = (f"Converged after {r['signals']:,} signals: {topo} — NOT "
-                           f"homeomorphic to the input (input χ = {ref['euler']})."), "#b36b00"
+                           f"homeomorphic to the input (input {topology_text(ref)})."), "#b36b00"
             else:
                 txt, bg = (f"✔ Converged after {r['signals']:,} signals, {r['units']} units: "
                            f"{topo} (the input's own topology is unknown)."), "#1e7b34"
