@@ -144,9 +144,12 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     tail = history[-max(1, len(history) // 4):]
     def persistent(state):  # present through the last quarter of a run of some length
         return len(history) >= 4 and all(h[1][state] > 0 for h in tail)
-    holes = [UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY]
+    # on an open input BOUNDARY units are an end state (boundary_stable), not a hole's rim
+    done = [UnitState.PATCH] + ([UnitState.BOUNDARY] if snapshot.boundary_stable else [])
+    holes = [s for s in (UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY)
+             if s not in done]
     pers = {STATE_NAMES[s]: int(c[s]) for s in list(UnitState) if persistent(s)
-            and s != UnitState.PATCH}
+            and s not in done}
     sing = int(c[UnitState.SINGULAR])
     conn = int(sum(c[s] for s in holes))
     P = snapshot.original_positions()
@@ -162,7 +165,7 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     elif sing or conn:
         symptom = ("transient", "not yet stable: the budget ran out while the network was "
                                 "still changing (edge flips or growth)")
-        where_mask = st != UnitState.PATCH
+        where_mask = ~np.isin(st, np.array(done, dtype=np.int8))
     else:
         symptom = ("none", "no unstable unit left")
         where_mask = np.zeros(len(st), bool)
@@ -171,7 +174,7 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
         "symptom": symptom[0],
         "explanation": symptom[1],
         "persistent_states": pers,
-        "unstable_units": int((st != UnitState.PATCH).sum()),
+        "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
             "units": int(where_mask.sum()),
             "centroid": where.mean(axis=0).round(4).tolist() if len(where) else None,

@@ -192,3 +192,21 @@ def test_bench_rows_and_summary_count_loops(cut_torus, tmp_path):
             f"{loops} |") in summary
     wrong = [r for r in rows if r["converged"] == "true" and r["homeomorphic"] == "false"]
     assert ("## Converged but not homeomorphic" in summary) == bool(wrong)
+
+
+def test_diagnosis_does_not_call_an_open_surfaces_border_a_hole():
+    import dataclasses
+
+    from soam_core.runner import diagnose
+    from soam_core.states import UnitState
+
+    # a hold longer than the budget: the run cannot converge, whatever its state
+    r = run(make_shape("hemisphere"), SOAMParams(convergence_hold=10**8), seed=0,
+            max_signals=400_000)
+    s = r.snapshot
+    n_boundary = int(s.counts[UnitState.BOUNDARY])
+    assert not r.converged and s.boundary_stable and n_boundary > 0
+    assert "boundary" not in r.diagnosis["persistent_states"]
+    closed_view = diagnose(dataclasses.replace(s, boundary_stable=False), r.history)
+    assert closed_view["persistent_states"].get("boundary") == n_boundary
+    assert closed_view["unstable_units"] == r.diagnosis["unstable_units"] + n_boundary
