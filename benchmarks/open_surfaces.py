@@ -11,7 +11,7 @@ to another surface (with their χ and loops against the input's).
 
     python benchmarks/open_surfaces.py [--out /tmp/open15] [--seeds 3]
                                        [--max-signals 10000000] [--workers 1]
-                                       [--set NAME=VALUE ...]
+                                       [--sampling vertices|surface] [--set NAME=VALUE ...]
 """
 
 from __future__ import annotations
@@ -55,6 +55,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="3")
     ap.add_argument("--max-signals", default="10000000")
     ap.add_argument("--workers", default="1")
+    ap.add_argument("--sampling", default="vertices", choices=("vertices", "surface"),
+                    help="the cut meshes' signals (the shapes are always sampled afresh)")
     ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args(argv)
     from soam_core.cli import main as soam
@@ -62,7 +64,7 @@ def main(argv=None) -> int:
     out = Path(a.out)
     inputs = write_cuts(out / "cut") + list(SHAPES)
     args = ["bench", *inputs, "--seeds", a.seeds, "--max-signals", a.max_signals,
-            "--workers", a.workers, "--out", str(out / "bench")]
+            "--workers", a.workers, "--sampling", a.sampling, "--out", str(out / "bench")]
     for s in a.set:
         args += ["--set", s]
     return soam(args)
