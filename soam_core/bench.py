@@ -164,7 +164,7 @@ def run_job(job: Job) -> dict:
             signals=rep["signals"], units=rep["units"], edges=rep["edges"],
             triangles=rep["triangles"], euler=rep["euler"], orientable=rep["orientable"],
             genus=rep["genus"], components=rep["components"],
-            boundary_loops=rep["boundary_loops"],
+            boundary_loops=rep["boundary_loops"], boundary_stable=rep["boundary_stable"],
             symptom=(rep.get("diagnosis") or {}).get("symptom"),
             seconds=rep["seconds"], signals_per_second=rep["signals_per_second"],
             counts=rep["counts"], params_used=rep["params"], diagnosis=rep.get("diagnosis"),

@@ -210,3 +210,21 @@ def test_diagnosis_does_not_call_an_open_surfaces_border_a_hole():
     closed_view = diagnose(dataclasses.replace(s, boundary_stable=False), r.history)
     assert closed_view["persistent_states"].get("boundary") == n_boundary
     assert closed_view["unstable_units"] == r.diagnosis["unstable_units"] + n_boundary
+
+
+def test_bench_open_option_reaches_the_run(tmp_path):
+    X, _ = make_shape("annulus").sample(2000, np.random.default_rng(0))
+    path = tmp_path / "annulus.xyz"
+    np.savetxt(path, X)
+    p = argparse.ArgumentParser()
+    bench.add_arguments(p)
+    used = {}
+    for flag in ([], ["--open"]):
+        out = tmp_path / f"b{len(flag)}"
+        assert bench.main(p.parse_args([str(path), "--seeds", "1", "--max-signals", "50000",
+                                        "--workers", "1", "--out", str(out), "--quiet",
+                                        *flag])) == 0
+        doc = json.loads((out / "results.json").read_text())
+        used[bool(flag)] = doc["jobs"][0]["boundary_stable"]
+        assert doc["open"] is bool(flag)
+    assert used == {False: False, True: True}
