@@ -1,7 +1,7 @@
 """The ``soam`` command line: headless runs, the built-in shapes, batch benchmarks.
 
     soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--max-signals N]
-                   [--sampling vertices|surface|cloud] [--out FILE] [--report FILE.json]
+                   [--sampling vertices|surface|cloud] [--open] [--out FILE] [--report FILE.json]
     soam shapes
     soam bench INPUTS... (see ``soam bench --help``)
 
@@ -170,7 +170,8 @@ def cmd_run(args) -> int:
             ident = input_identity(args.input, sampling=args.sampling, dim=args.dim,
                                    lfs=want_lfs)
         max_signals = DEFAULT_MAX_SIGNALS if args.max_signals is None else args.max_signals
-        state = start_run(source, params, seed=args.seed, max_signals=max_signals)
+        state = start_run(source, params, seed=args.seed, max_signals=max_signals,
+                          has_boundary=True if args.open else None)
     every = args.checkpoint_every or DEFAULT_CHECKPOINT_EVERY
     if every < 1:
         raise ParameterError(f"--checkpoint-every: must be at least 1, got {every}")
@@ -234,8 +235,9 @@ def cmd_run(args) -> int:
 def cmd_shapes(args) -> int:
     width = max(map(len, SHAPES))
     for name, spec in SHAPES.items():
-        kind = "curve" if spec.dim == 1 else "surface"
-        print(f"{name:<{width}}  {kind:<7}  R^{spec.ambient}  {spec.description}")
+        kind = "curve" if spec.dim == 1 else ("open surface" if any(
+            len(x) > 2 and x[2] for x in spec.reference) else "surface")
+        print(f"{name:<{width}}  {kind:<12}  R^{spec.ambient}  {spec.description}")
     return 0
 
 
@@ -265,6 +267,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--sampling", choices=SAMPLINGS, default="vertices",
                    help="meshes: draw the vertices (the paper's protocol), fresh points on "
                    "the triangles, or the vertices as a bare point cloud (no faces, no normals)")
+    r.add_argument("--open", action="store_true",
+                   help="the input is a surface with boundary: BOUNDARY units are a "
+                   "legitimate end state (for point clouds; meshes with boundary edges and "
+                   "the open built-in shapes are recognised without it)")
     r.add_argument("--out", metavar="FILE", help="write the network (.ply with states, .obj)")
     r.add_argument("--report", metavar="FILE.json", help="write the JSON report")
     r.add_argument("--checkpoint", metavar="FILE.npz", help="save the whole run there "

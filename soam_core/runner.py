@@ -23,15 +23,21 @@ from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
 
 __all__ = ["make_model", "feed", "run", "finish", "RunResult", "RunState", "start_run", "advance",
-           "finish_run"]
+           "finish_run", "topology_text"]
 
 
 def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
-               brute_force: bool = False, capacity: int = 1024) -> SOAM:
-    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked)."""
+               brute_force: bool = False, capacity: int = 1024,
+               has_boundary: bool | None = None) -> SOAM:
+    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked).
+
+    ``has_boundary`` (None: the source's own :attr:`~Source.has_boundary`)
+    resolves ``boundary_stable="auto"``; True for a point cloud of an open
+    surface (``--open``)."""
     p = params or SOAMParams()
     m = SOAM(p, random_state=seed, brute_force=brute_force, capacity=capacity,
              frame=(source.scale, np.asarray(source.offset, dtype=np.float64)))
+    m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
     if p.r_min_spacing > 0 and source.spacing:
         m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
     return m
@@ -83,9 +89,15 @@ class RunResult:
             "components": t.n_components,
             "genus": t.genus,
             "closed": t.closed,
+            "boundary_loops": t.boundary_loops,
+            "surface": t.manifold,
+            "classes": [list(c.key()) for c in t.components] if t.dim == 2 else None,
+            "boundary_stable": self.snapshot.boundary_stable,
             "reference": None if ref is None else {
                 "euler": ref.euler, "orientable": ref.orientable,
-                "components": ref.n_components, "genus": ref.genus},
+                "components": ref.n_components, "genus": ref.genus,
+                "boundary_loops": ref.boundary_loops,
+                "classes": [list(c.key()) for c in ref.components]},
             "homeomorphic": self.homeomorphic,
             "counts": s.counts_by_name(),
             "seconds": round(self.seconds, 3),
@@ -98,15 +110,14 @@ class RunResult:
 
     def verdict(self) -> str:
         r = self.report()
-        g = "-" if r["genus"] is None else r["genus"]
         h = {True: "yes", False: "NO", None: "n/a (no reference)"}[r["homeomorphic"]]
         head = "converged" if r["converged"] else \
             "interrupted, NOT converged" if self.interrupted else "NOT converged"
         line = (f"{self.source.name}: {head} after {r['signals']:,} signals, {r['units']} units, "
-                f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
-                f"genus {g}, homeomorphic to the input: {h}")
-        if r["reference"] and r["homeomorphic"] is False and r["converged"]:
-            line += f" (input χ = {r['reference']['euler']})"
+                f"{topology_text(r)}, homeomorphic to the input: {h}")
+        ref = r["reference"]
+        if ref and r["homeomorphic"] is False and r["converged"]:
+            line += f" (input {topology_text(ref)})"
         return line
 
     def save_network(self, path) -> None:
@@ -122,6 +133,19 @@ class RunResult:
 REFINING_GROWTH = 0.05
 
 
+def topology_text(r: dict) -> str:
+    """"χ = 1, orientable, 1 boundary loop, genus 0" from a report (or its
+    ``reference``); the loops only for surfaces that have some, or an
+    open input."""
+    g = "-" if r.get("genus") is None else r["genus"]
+    text = f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}"
+    ref = r.get("reference") or {}
+    b = r.get("boundary_loops") or 0
+    if b or ref.get("boundary_loops"):
+        text += f", {b} boundary loop{'' if b == 1 else 's'}"
+    return f"{text}, genus {g}"
+
+
 def diagnose(snapshot: Snapshot, history: list) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
     c = snapshot.counts
@@ -129,9 +153,12 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     tail = history[-max(1, len(history) // 4):]
     def persistent(state):  # present through the last quarter of a run of some length
         return len(history) >= 4 and all(h[1][state] > 0 for h in tail)
-    holes = [UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY]
+    # on an open input BOUNDARY units are an end state (boundary_stable), not a hole's rim
+    done = [UnitState.PATCH] + ([UnitState.BOUNDARY] if snapshot.boundary_stable else [])
+    holes = [s for s in (UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY)
+             if s not in done]
     pers = {STATE_NAMES[s]: int(c[s]) for s in list(UnitState) if persistent(s)
-            and s != UnitState.PATCH}
+            and s not in done}
     sing = int(c[UnitState.SINGULAR])
     conn = int(sum(c[s] for s in holes))
     P = snapshot.original_positions()
@@ -158,7 +185,7 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     elif sing or conn:
         symptom = ("transient", "not yet stable: the budget ran out while the network was "
                                 "still changing (edge flips or growth)")
-        where_mask = st != UnitState.PATCH
+        where_mask = ~np.isin(st, np.array(done, dtype=np.int8))
     else:
         symptom = ("none", "no unstable unit left")
         where_mask = np.zeros(len(st), bool)
@@ -167,7 +194,7 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
         "symptom": symptom[0],
         "explanation": symptom[1],
         "persistent_states": pers,
-        "unstable_units": int((st != UnitState.PATCH).sum()),
+        "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
             "units": int(where_mask.sum()),
             "centroid": where.mean(axis=0).round(4).tolist() if len(where) else None,
@@ -184,9 +211,10 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     snap = model.snapshot()
     lt = model.link_types_()
     fresh = lt == K.LINK_SPHERE  # the link, computed now, is a disk's
+    bstable = model.boundary_stable_
     stable = np.isin(snap.states, [UnitState.PATCH] +
-                     ([UnitState.BOUNDARY] if params.boundary_stable else []))
-    if params.boundary_stable:
+                     ([UnitState.BOUNDARY] if bstable else []))
+    if bstable:
         fresh = fresh | (lt == K.LINK_HALF_SPHERE)
     verified = bool(snap.n_units > 0 and fresh.all() and stable.all())
     converged = bool(model.converged_ and verified)
@@ -273,11 +301,15 @@ class RunState:
 
 def start_run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
               max_signals: int = 3_000_000, batch: int = 50_000,
-              model: SOAM | None = None) -> RunState:
-    """A run of a fresh network (or ``model``) on ``source``, not yet started."""
+              model: SOAM | None = None, has_boundary: bool | None = None) -> RunState:
+    """A run of a fresh network (or ``model``) on ``source``, not yet started.
+    ``has_boundary``: see :func:`make_model` (a given ``model`` without its own
+    setting takes the source's)."""
     p = params or SOAMParams()
-    return RunState(source=source, params=p, seed=seed,
-                    model=model or make_model(source, p, seed=seed),
+    m = model or make_model(source, p, seed=seed, has_boundary=has_boundary)
+    if m.has_boundary is None:
+        m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
+    return RunState(source=source, params=p, seed=seed, model=m,
                     rng=np.random.default_rng(seed), max_signals=int(max_signals), batch=batch)
 
 
@@ -322,11 +354,15 @@ def finish_run(state: RunState) -> RunResult:
 def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
         max_signals: int = 3_000_000, batch: int = 50_000,
         progress: Callable[[SOAM, float], None] | None = None,
-        model: SOAM | None = None, stop: Callable[[], bool] | None = None) -> RunResult:
+        model: SOAM | None = None, stop: Callable[[], bool] | None = None,
+        has_boundary: bool | None = None) -> RunResult:
     """Grow a SOAM on ``source`` until all units are stable or ``max_signals``
     (or until ``stop()``, asked before every batch, is true: an interrupted run).
 
     ``progress(model, elapsed_seconds)`` is called after every batch.
+    ``has_boundary``: see :func:`make_model` (a given ``model`` without its
+    own setting takes the source's).
     """
-    st = start_run(source, params, seed=seed, max_signals=max_signals, batch=batch, model=model)
+    st = start_run(source, params, seed=seed, max_signals=max_signals, batch=batch, model=model,
+                   has_boundary=has_boundary)
     return finish_run(advance(st, progress=progress, stop=stop))
