@@ -137,6 +137,12 @@ class SOAMParams:
                               "network starts: it applies only if its first signals come with "
                               "normals, and on such a network a new value weighs the next "
                               "signals (0 = off).", live=False)
+    normal_spread: float = _num(0.0, 0.0, 1.0, "c_ns",
+                                "Mesh vertices with the lift on: each signal's normal is "
+                                "blended with a random neighbour vertex's by a uniform "
+                                "fraction up to c_ns, so that at a sharp crease the lifted "
+                                "surface between the two faces' normals has witnesses too "
+                                "(0 = the vertex normal as it is).")
     normal_min_cos: float = _num(-0.5, -1.0, 1.0, "c_n",
                                  "Mesh inputs: a signal competes only among units whose normal "
                                  "(running mean of their signals' normals) makes an angle of "

@@ -170,9 +170,13 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
         n_now = int(sum(history[-1][1]))
         growth = (n_now - n_then) / max(1, n_then)
     if growth > REFINING_GROWTH:
-        symptom = ("refining", f"still refining: the network grew from {n_then:,} "
-                               f"to {n_now:,} units in the last quarter of the run, so the budget "
-                               "ran out before it reached the density the surface needs")
+        text = (f"still refining: the network grew from {n_then:,} to {n_now:,} units in the "
+                "last quarter of the run, so the budget ran out before it reached the density "
+                "the surface needs")
+        if persistent(UnitState.SINGULAR) and sing:
+            text += (f"; {sing} singular units persist: if they stay once it stops growing, "
+                     "the input is noisy or not a manifold there")
+        symptom = ("refining", text)
         where_mask = st != UnitState.PATCH
     elif persistent(UnitState.SINGULAR) and sing >= max(3, 0.01 * n):
         symptom = ("b", "persistent singular and connected units: noise, or the input is not "
@@ -264,7 +268,8 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     with everything the source knows about them (LFS, spacing, normals)."""
     p = model.params_
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
-                                    weighted=p.sample_weights == "area")
+                                    weighted=p.sample_weights == "area",
+                                    spread=p.normal_spread if p.normal_lift > 0 else 0.0)
     return model.partial_fit(X, lfs=L, spacing=S, normals=N,
                              stop_on_convergence=stop_on_convergence)
 

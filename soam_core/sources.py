@@ -73,7 +73,7 @@ class Source:
         raise NotImplementedError
 
     def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0,
-                    weighted: bool = False):
+                    weighted: bool = False, spread: float = 0.0):
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
@@ -193,8 +193,9 @@ class PointSetSource(Source):
             self._tangents = np.ascontiguousarray(top.transpose(0, 2, 1))
         return self._tangents
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
         idx = self._draw(n, rng, weighted)
+        self._last_idx = idx
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
         X = self.points[idx]
@@ -254,11 +255,27 @@ class MeshSource(PointSetSource):
         return np.bincount(F.ravel(), weights=np.repeat(area / 3.0, 3),
                            minlength=self.n_points)
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False):
+    _ring = None
+
+    def _neighbours(self):
+        """CSR (indptr, indices) of each vertex's neighbours along mesh edges."""
+        if self._ring is None:
+            F = self.faces
+            e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+            e = np.unique(np.concatenate([e, e[:, ::-1]]), axis=0)
+            indptr = np.zeros(self.n_points + 1, dtype=np.int64)
+            np.cumsum(np.bincount(e[:, 0], minlength=self.n_points), out=indptr[1:])
+            self._ring = (indptr, np.ascontiguousarray(e[:, 1]))
+        return self._ring
+
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
         # a mesh's vertices are drawn as they are (the paper's protocol), or
         # by the area each stands for; sampling="surface" draws between them
         if self.sampling != "surface":
-            return super().sample_full(n, rng, weighted=weighted)
+            X, L, S, N = super().sample_full(n, rng, weighted=weighted)
+            if spread > 0 and self.normals is not None:
+                N = self._spread_normals(X, N, n, rng, spread)
+            return X, L, S, N
         X, L, F, w = self._surface(n, rng)
         N = np.zeros_like(X)
         if self.normals is not None:
@@ -271,6 +288,20 @@ class MeshSource(PointSetSource):
             return super().sample(n, rng)
         X, L, _, _ = self._surface(n, rng)
         return X, L
+
+    def _spread_normals(self, X, N, n, rng, spread):
+        """Each drawn vertex's normal blended with a random neighbour's by a
+        uniform fraction in [0, spread]: the vertex stays where it is, and at a
+        sharp crease the normals between the two faces' get witnesses too."""
+        idx = self._last_idx
+        indptr, nb = self._neighbours()
+        deg = indptr[idx + 1] - indptr[idx]
+        pick = rng.random(n)
+        t = rng.random(n) * spread
+        ok = deg > 0
+        u = np.where(ok, nb[np.minimum(indptr[idx] + (pick * deg).astype(np.int64),
+                                       len(nb) - 1)], idx)
+        return (1.0 - t)[:, None] * N + t[:, None] * self.normals[u]
 
     def _surface(self, n, rng):
         t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)

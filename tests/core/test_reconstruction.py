@@ -67,7 +67,11 @@ def test_klein_bottle_in_r3_does_not_converge():
     rep = r.report()
     assert not rep["converged"]
     d = rep["diagnosis"]
-    assert d["symptom"] == "b"
+    # at 1.5 M signals it is still growing along the self-intersection (about 12 %
+    # in the last quarter): the diagnosis says so, and names the persistent singular units
+    assert d["symptom"] == "refining"
+    assert d["persistent_states"].get("singular", 0) > 20
+    assert "singular units persist" in d["explanation"]
     # singular units sit on the self-intersection: the figure-8 immersion crosses
     # itself where the tube's profile passes through its centre circle, i.e. close
     # to the circle of radius a = 2 (in the parametrisation's units) round the z axis
