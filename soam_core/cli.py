@@ -2,6 +2,7 @@
 
     soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--max-signals N]
                    [--sampling vertices|surface|cloud] [--out FILE] [--report FILE.json]
+    soam track INPUT... | --morph NAME [--signals-per-frame N] [--out DIR]
     soam shapes
     soam bench INPUTS... (see ``soam bench --help``)
 
@@ -231,6 +232,131 @@ def cmd_run(args) -> int:
     return EXIT_CONVERGED if result.converged else EXIT_BUDGET
 
 
+def _track_source(args):
+    from .tracking import MORPHS, load_sequence, make_morph
+
+    inputs = list(args.input or [])
+    if args.morph is None:
+        if not inputs:
+            raise ParameterError("track: give INPUT... (a folder, a glob or files: the frames) "
+                                 f"or --morph NAME ({', '.join(MORPHS)})")
+        want_lfs = _build_params(args, 2).lfs_factor > 0
+        return load_sequence(inputs, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+    if args.morph not in MORPHS:
+        raise ParameterError(f"--morph: unknown morph {args.morph!r}; use one of "
+                             f"{', '.join(MORPHS)}")
+    if MORPHS[args.morph].needs_input:
+        if len(inputs) != 1:
+            raise ParameterError(f"--morph {args.morph}: give exactly one INPUT to move "
+                                 f"(got {len(inputs)})")
+        want_lfs = _build_params(args, 2).lfs_factor > 0
+        base = load_input(inputs[0], sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+        return make_morph(args.morph, base, frames=args.frames, step=args.step, turn=args.turn)
+    if inputs:
+        raise ParameterError(f"--morph {args.morph}: takes no INPUT (it makes its own frames)")
+    return make_morph(args.morph, frames=args.frames)
+
+
+class _TrackProgress(_Progress):
+    def __init__(self, n_frames, stream=sys.stderr):
+        super().__init__(stream)
+        self.n_frames = n_frames
+
+    def __call__(self, model, elapsed, frame, info):
+        if not self.tty:
+            return
+        now = time.perf_counter()
+        if now - self.last < self.every:
+            return
+        self.last = now
+        c = model.counts_
+        states = " ".join(f"{n}:{int(c[i])}" for i, n in enumerate(self.SHORT) if c[i])
+        done = "" if info["first"] is None else f"  re-converged after {info['first']:,}"
+        self.stream.write(f"\r\033[Kframe {frame + 1}/{self.n_frames}{done}  "
+                          f"{model.n_signals_:>11,} signals  {model.n_units_:>6} units  {states}")
+        self.stream.flush()
+
+
+TRACK_COLUMNS = ("frame", "name", "time", "start", "signals", "reconverged", "readout_at",
+                 "stable", "units", "euler", "orientable", "components", "genus", "ref_euler",
+                 "ref_orientable", "ref_components", "ref_genus", "homeomorphic",
+                 "unvisited_at_change", "cleared", "reaped", "lag_median", "lag_max")
+
+
+def _table_csv(rows) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=TRACK_COLUMNS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in TRACK_COLUMNS})
+    return buf.getvalue()
+
+
+def cmd_track(args) -> int:
+    from .tracking import track
+
+    if args.signals_per_frame < 1:
+        raise ParameterError(f"--signals-per-frame: must be at least 1, got "
+                             f"{args.signals_per_frame}")
+    if args.first_frame_signals is not None and args.first_frame_signals < 1:
+        raise ParameterError(f"--first-frame-signals: must be at least 1, got "
+                             f"{args.first_frame_signals}")
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise ExportError(f"{out}: exists and is not a folder")
+        if not out.parent.is_dir():
+            raise ExportError(f"{out}: folder {out.parent} does not exist")
+    source = _track_source(args)
+    params = _build_params(args, source.dim_hint)
+    check_dim(source, params.dim, source.name)
+    progress = _TrackProgress(len(source))
+    first = DEFAULT_MAX_SIGNALS if args.first_frame_signals is None else args.first_frame_signals
+    with _Interrupts() as interrupts:
+        try:
+            res = track(source, params, seed=args.seed, signals_per_frame=args.signals_per_frame,
+                        first_frame_signals=first, reaper=args.reaper, progress=progress,
+                        stop=interrupts)
+        finally:
+            progress.close()
+        if not res.frames:
+            print("soam: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        rows = res.table()
+        print(f"{'frame':>5} {'ref χ':>5} {'ref comp':>8} {'re-converged':>12} {'units':>6} "
+              f"{'χ':>4} {'comp':>4} {'orient':>6} {'lag':>5}  homeomorphic")
+        for r in rows:
+            rc = "-" if r["reconverged"] is None else f"{r['reconverged']:,}"
+            h = {True: "yes", False: "NO", None: "n/a"}[r["homeomorphic"]]
+            print(f"{r['frame']:>5} {str(r['ref_euler']):>5} {str(r['ref_components']):>8} "
+                  f"{rc:>12} {r['units']:>6} {r['euler']:>4} {r['components']:>4} "
+                  f"{'yes' if r['orientable'] else 'no':>6} {r['lag_median']:>5.1f}  {h}"
+                  + ("" if r["stable"] else "  (not stable)"))
+        n_ok = sum(r["reconverged"] is not None for r in rows)
+        n_h = sum(bool(r["homeomorphic"]) for r in rows)
+        if out is not None:
+            try:
+                out.mkdir(exist_ok=True)
+            except OSError as e:
+                raise ExportError(f"{out}: cannot create the folder ({e.strerror})") from None
+            report = res.report()
+            res.final.save_network(out / "network.ply")
+            report["output"] = str(out / "network.ply")
+            atomic_write_text(out / "frames.csv", _table_csv(rows))
+            atomic_write_text(out / "frames.json", json.dumps(report, indent=2) + "\n")
+        print(f"{source.name}: re-converged in {n_ok} of {len(source)} frames, homeomorphic to "
+              f"the frame in {n_h}; {res.final.snapshot.signals:,} signals, "
+              f"{res.final.snapshot.n_units} units at the end"
+              + (f"; written to {out}" if out is not None else ""))
+        sys.stdout.flush()
+    if interrupts.count:
+        return EXIT_INTERRUPTED
+    return EXIT_CONVERGED if res.all_reconverged else EXIT_BUDGET
+
+
 def cmd_shapes(args) -> int:
     width = max(map(len, SHAPES))
     for name, spec in SHAPES.items():
@@ -275,6 +401,44 @@ def build_parser() -> argparse.ArgumentParser:
                    "checkpoint (its input, parameters and seed; --max-signals may raise "
                    "the budget); it goes on checkpointing to the same file")
     r.set_defaults(func=cmd_run)
+    t = sub.add_parser("track", help="track a moving, deforming input (a frame sequence or "
+                       "a built-in morph) with one network",
+                       description="Feed one network, never reset, the frames of a sequence "
+                       "(a folder or glob of meshes or point clouds in name order, or files in "
+                       "the order given) or of a built-in morph, --signals-per-frame signals "
+                       "each, and report per frame the signals it took to re-converge and the "
+                       "topology it reached against the frame's own.  Exit status 0 "
+                       "re-converged in every frame, 1 not in some, 2 bad input, 130 "
+                       "interrupted.")
+    t.add_argument("input", metavar="INPUT", nargs="*", help="frames (folder, glob or files), "
+                   "or with --morph rigid the one input to move")
+    t.add_argument("--morph", help="built-in morph: rigid (moves INPUT), torus-fill "
+                   "(genus 1 -> 0), spheres-merge (2 components -> 1)")
+    t.add_argument("--frames", type=int, help="frames of a morph (default 5)")
+    t.add_argument("--step", type=float, default=12.5, help="rigid: shift per frame along x, "
+                   "in working units of the sequence's 256 box (default %(default)s = R/2)")
+    t.add_argument("--turn", type=float, default=0.0, help="rigid: turn per frame about z, "
+                   "degrees (default %(default)s)")
+    t.add_argument("--signals-per-frame", type=lambda s: int(float(s)), default=300_000,
+                   metavar="N", help="signals per frame after the first (default %(default)s)")
+    t.add_argument("--first-frame-signals", type=lambda s: int(float(s)), metavar="N",
+                   help="budget of the first frame, which runs until it converges "
+                   f"(default {DEFAULT_MAX_SIGNALS})")
+    t.add_argument("--reaper", choices=("units", "fixed"), default="units",
+                   help="units (default): from the second frame, units that have not won for "
+                   "40 × the unit count signals are removed; fixed: the inactivity_limit "
+                   "parameter")
+    t.add_argument("--dim", type=int, choices=(1, 2), help="manifold dimension")
+    t.add_argument("--preset", default="default", choices=tuple(PRESETS))
+    t.add_argument("--params", metavar="FILE.json", help="parameters from a JSON file")
+    t.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override one parameter (repeatable)")
+    t.add_argument("--sampling", choices=SAMPLINGS, default="vertices",
+                   help="how mesh frames are sampled (as for soam run)")
+    t.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    t.add_argument("--out", metavar="DIR", help="write frames.csv, frames.json and the final "
+                   "network.ply there")
+    t.set_defaults(func=cmd_track)
     s = sub.add_parser("shapes", help="list the built-in shapes")
     s.set_defaults(func=cmd_shapes)
     try:
