@@ -1,0 +1,188 @@
+"""Tracking a moving, deforming input (issue 13): sources, the tracking loop, ``soam track``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from soam_core import load_input, preset
+from soam_core.cli import main
+from soam_core.topology import analyse
+from soam_core.tracking import TrackSource, load_sequence, make_morph, marching_tetrahedra, track
+
+
+def test_marching_tetrahedra_meshes_a_closed_sphere_and_torus():
+    V, F = marching_tetrahedra(lambda P: (P * P).sum(-1) - 1.0, (-1.3,) * 3, (1.3,) * 3, 0.1)
+    t = analyse(len(V), np.zeros((0, 2), np.int64), F, 2)
+    assert (t.euler, t.n_components, t.closed, t.orientable) == (2, 1, True, True)
+    assert np.allclose(np.linalg.norm(V, axis=1), 1.0, atol=0.02)
+    # faces point outward (the field grows outward)
+    c = V[F].mean(axis=1)
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert ((n * c).sum(1) > 0).all()
+    torus = lambda P: ((P * P).sum(-1) + 0.84) ** 2 - 4 * (P[:, 0] ** 2 + P[:, 1] ** 2)
+    V, F = marching_tetrahedra(torus, (-1.5, -1.5, -0.5), (1.5, 1.5, 0.5), 0.08)
+    t = analyse(len(V), np.zeros((0, 2), np.int64), F, 2)
+    assert (t.euler, t.n_components, t.closed) == (0, 1, True)
+
+
+@pytest.fixture(scope="module")
+def torus_fill():
+    return make_morph("torus-fill", frames=4)
+
+
+@pytest.fixture(scope="module")
+def spheres_merge():
+    return make_morph("spheres-merge", frames=3)
+
+
+def test_morph_references_come_from_each_frames_mesh(torus_fill, spheres_merge):
+    assert [f.reference.euler for f in torus_fill.frames] == [0, 0, 2, 2]
+    assert [f.reference.n_components for f in spheres_merge.frames] == [2, 2, 1]
+    assert all(f.reference.closed for f in torus_fill.frames + spheres_merge.frames)
+    # one working frame: every frame's signals fall in the 256 box of the sequence
+    rng = np.random.default_rng(0)
+    for s in (torus_fill, spheres_merge):
+        X = np.concatenate([f.sample(5000, rng)[0] for f in s.frames])
+        assert X.min() > -1.0 and X.max() < 257.0 and X.max(axis=0).max() > 250
+    # signals lie on the exact level set, with unit normals
+    f = torus_fill.frames[1]
+    X, _, _, N = f.sample_full(2000, rng)
+    P = X / f.scale + f.offset
+    assert np.abs(f.fn(P)).max() < 1e-6
+    assert np.allclose(np.linalg.norm(N, axis=1), 1.0)
+
+
+def test_rigid_morph_moves_by_the_step_in_the_shared_box():
+    src = make_morph("rigid", load_input("sphere"), frames=3, step=12.5)
+    rng = np.random.default_rng(0)
+    means = [f.sample(20000, np.random.default_rng(1))[0].mean(axis=0) for f in src.frames]
+    assert means[1][0] - means[0][0] == pytest.approx(12.5, abs=0.5)
+    assert means[2][0] - means[1][0] == pytest.approx(12.5, abs=0.5)
+    assert abs(means[1][1] - means[0][1]) < 0.5
+    X = np.concatenate([f.sample(5000, rng)[0] for f in src.frames])
+    assert X[:, 0].max() - X[:, 0].min() == pytest.approx(256, abs=1.0)
+    assert [f.reference.euler for f in src.frames] == [2, 2, 2]
+
+
+FAST = preset("default").replace(R=35)
+
+
+def test_rigid_translation_reconverges_homeomorphic_in_every_frame():
+    src = make_morph("rigid", load_input("sphere"), frames=3, step=0.5 * FAST.R)
+    res = track(src, FAST, seed=2, signals_per_frame=300_000)
+    assert len(res.frames) == 3
+    for r in res.frames:
+        assert r.reconverged is not None, r
+        assert r.stable and r.homeomorphic, r
+    assert res.all_reconverged
+    # the network followed: its units sit on the moved sphere
+    assert res.frames[-1].lag_median < 0.25 * FAST.R
+
+
+def test_torus_fill_reports_chi_0_then_2_all_stable(torus_fill):
+    res = track(torus_fill, preset("default"), seed=1, signals_per_frame=400_000)
+    assert [r.reference["euler"] for r in res.frames] == [0, 0, 2, 2]
+    assert all(r.stable for r in res.frames)
+    assert [r.euler for r in res.frames] == [0, 0, 2, 2]
+    assert all(r.homeomorphic for r in res.frames)
+
+
+def test_two_spheres_merge_from_two_components_to_one(spheres_merge):
+    res = track(spheres_merge, preset("default"), seed=1, signals_per_frame=400_000)
+    first, last = res.frames[0], res.frames[-1]
+    assert first.stable and first.components == 2 and first.euler == 4
+    assert last.stable and last.components == 1 and last.euler == 2
+    assert last.homeomorphic
+
+
+def test_same_seed_same_run():
+    def once(seed):
+        src = make_morph("rigid", load_input("sphere"), frames=2)
+        res = track(src, FAST, seed=seed, signals_per_frame=30_000, first_frame_signals=60_000)
+        return res.table(), res.final.snapshot.positions
+
+    (t1, p1), (t2, p2), (t3, p3) = once(4), once(4), once(5)
+    assert t1 == t2 and np.array_equal(p1, p2)
+    assert not (len(p1) == len(p3) and np.array_equal(p1, p3))
+
+
+# ---------------------------------------------------------------- files and the command line
+def _cloud(path, P):
+    np.savetxt(path, P, fmt="%.6f")
+
+
+def _sphere_points(n=400, d=3, seed=0, shift=0.0):
+    X = np.random.default_rng(seed).normal(size=(n, d))
+    X /= np.linalg.norm(X, axis=1, keepdims=True)
+    X[:, 0] += shift
+    return X
+
+
+def test_sequence_folder_in_name_order_shares_one_box(tmp_path):
+    P = _sphere_points()
+    for name, shift in (("b.xyz", 1.0), ("a.xyz", 0.0), ("c.xyz", 2.0)):
+        _cloud(tmp_path / name, P + [shift, 0, 0])
+    seq = load_sequence([str(tmp_path)])
+    assert [f.name for f in seq.frames] == ["a.xyz", "b.xyz", "c.xyz"]
+    side = np.ptp(P[:, 0]) + 2.0  # the x extent of the whole sequence
+    means = [f.sample(4000, np.random.default_rng(0))[0].mean(axis=0) for f in seq.frames]
+    # the same points, one unit further per frame, in the sequence's one 256 box
+    assert means[1][0] - means[0][0] == pytest.approx(256 / side, rel=1e-6)
+    assert means[2][0] - means[1][0] == pytest.approx(256 / side, rel=1e-6)
+    assert means[1][1] == pytest.approx(means[0][1], abs=1e-9)
+    glob = load_sequence([str(tmp_path / "*.xyz")])
+    assert [f.name for f in glob.frames] == ["a.xyz", "b.xyz", "c.xyz"]
+
+
+def _one_line_error(capsys, argv, *words):
+    rc = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert len(err) == 1 and err[0].startswith("soam: error:"), err
+    for w in words:
+        assert w in err[0], err[0]
+
+
+def test_bad_sequences_give_one_line_and_exit_2(tmp_path, capsys):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    (empty / "notes.md").write_text("no frames here\n")
+    _one_line_error(capsys, ["track", str(empty)], str(empty), "holds no mesh")
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    _cloud(mixed / "f1.xyz", _sphere_points())
+    _cloud(mixed / "f2.xyz", _sphere_points(d=4))
+    _one_line_error(capsys, ["track", str(mixed)], "f2.xyz", "R^4", "R^3", "frame 2")
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    _cloud(bad / "f1.xyz", _sphere_points())
+    (bad / "f2.xyz").write_text("1 2 3\n4 five 6\n")
+    _one_line_error(capsys, ["track", str(bad)], "f2.xyz", "line 2", "'five'")
+    _one_line_error(capsys, ["track", str(tmp_path / "nothing*.ply")], "no file matches")
+    _one_line_error(capsys, ["track", "--morph", "wobble"], "wobble")
+    _one_line_error(capsys, ["track", "--morph", "rigid"], "exactly one INPUT")
+    _one_line_error(capsys, ["track", "torus", "--morph", "torus-fill"], "takes no INPUT")
+    _one_line_error(capsys, ["track", "--morph", "torus-fill", "--signals-per-frame", "0"],
+                    "--signals-per-frame")
+    _one_line_error(capsys, ["track"], "--morph")
+
+
+def test_cli_track_writes_the_table_and_the_network(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["track", "sphere", "--morph", "rigid", "--frames", "2", "--set", "R=35",
+               "--signals-per-frame", "20000", "--first-frame-signals", "40000", "--seed", "3",
+               "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 1  # 40,000 signals are too few to converge on the first frame
+    assert "re-converged in 0 of 2 frames" in text
+    rows = (out / "frames.csv").read_text().splitlines()
+    assert rows[0].startswith("frame,name,time,start,signals,reconverged")
+    assert len(rows) == 3
+    rep = json.loads((out / "frames.json").read_text())
+    assert [f["signals"] for f in rep["frames"]] == [40000, 20000]
+    assert rep["frames"][1]["ref_euler"] == 2 and rep["all_reconverged"] is False
+    assert (out / "network.ply").stat().st_size > 0
+    assert not list(out.glob(".*.part"))
