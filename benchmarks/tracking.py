@@ -4,8 +4,10 @@ For each built-in morph, one network tracks the frames (``soam_core.tracking.tra
 ``--spf`` signals per frame after the first), and a fresh network is run on each
 frame from scratch (the same convergence test: :func:`track` on that frame alone).
 The table gives, per frame, the signals the tracking network took to re-converge,
-the fresh run's signals, their ratio, and whether each was homeomorphic to the
-frame.  Target (issue 13): on the rigid motion by 0.5 R per frame, re-convergence
+the fresh run's signals, their ratio, whether each was homeomorphic to the frame,
+and the signals until the tracking network had also *settled* (re-converged, with
+its units' median distance from the surface at most 0.1 R; the summary's last
+column is against the fresh run's settling).  Target (issue 13): on the rigid motion by 0.5 R per frame, re-convergence
 in at most 30 % of a fresh run's signals.
 
     nice -n 10 python benchmarks/tracking.py [--seeds 2] [--spf 300000] [--frames 5]
@@ -43,11 +45,11 @@ def main(argv=None) -> int:
     print(f"signals per frame {a.spf:,}, {a.frames} frames, reaper {a.reaper}, "
           f"rigid step {a.step} (R = {p.R}), turn {a.turn}°")
     print(f"{'morph':<18} {'seed':>4} {'frame':>5} {'ref χ/c':>7} {'tracked':>9} {'fresh':>9} "
-          f"{'ratio':>6} {'homeo t/f':>9} {'cleared':>8} {'reaped':>6} {'lag':>5}")
+          f"{'ratio':>6} {'settled':>9} {'homeo t/f':>9} {'cleared':>8} {'reaped':>6} {'lag':>5}")
     summary = {}
     t0 = time.perf_counter()
     for spec in a.morphs.split(","):
-        ratios, done, total, homeo = [], 0, 0, 0
+        ratios, sratios, done, total, homeo = [], [], 0, 0, 0
         for seed in range(1, a.seeds + 1):
             src = morph(spec, a.frames, a.step, a.turn)
             res = track(src, p, seed=seed, signals_per_frame=a.spf, reaper=a.reaper)
@@ -65,23 +67,28 @@ def main(argv=None) -> int:
                     homeo += bool(r.homeomorphic)
                     if ratio is not None:
                         ratios.append(ratio)
+                    if fresh and fresh.settled and r.settled is not None:
+                        sratios.append(r.settled / fresh.settled)
                 ref = f"{r.reference['euler']}/{r.reference['components']}"
                 tr = "-" if r.reconverged is None else f"{r.reconverged:,}"
                 fs = "-" if not fresh or fresh.reconverged is None else f"{fresh.reconverged:,}"
                 hf = "-" if not fresh else "y" if fresh.homeomorphic else "n"
                 print(f"{spec:<18} {seed:>4} {r.frame:>5} {ref:>7} {tr:>9} {fs:>9} "
                       f"{'-' if ratio is None else f'{100 * ratio:.0f}%':>6} "
+                      f"{'-' if r.settled is None else f'{r.settled:,}':>9} "
                       f"{('y' if r.homeomorphic else 'n') + '/' + hf:>9} "
                       f"{'-' if r.cleared is None else f'{r.cleared:,}':>8} {r.reaped:>6} "
                       f"{r.lag_median:>5.1f}", flush=True)
-        summary[spec] = (done, total, homeo, ratios)
+        summary[spec] = (done, total, homeo, ratios, sratios)
     print()
     print(f"{'morph':<18} {'re-converged':>12} {'homeomorphic':>12} {'median ratio':>12} "
-          f"{'max ratio':>9}   (frames after the first)")
-    for spec, (done, total, homeo, ratios) in summary.items():
+          f"{'max ratio':>9} {'settled ratio':>13}   (frames after the first)")
+    for spec, (done, total, homeo, ratios, sratios) in summary.items():
         med = f"{100 * statistics.median(ratios):.0f}%" if ratios else "-"
         mx = f"{100 * max(ratios):.0f}%" if ratios else "-"
-        print(f"{spec:<18} {f'{done}/{total}':>12} {f'{homeo}/{total}':>12} {med:>12} {mx:>9}")
+        sm = f"{100 * statistics.median(sratios):.0f}%" if sratios else "-"
+        print(f"{spec:<18} {f'{done}/{total}':>12} {f'{homeo}/{total}':>12} {med:>12} {mx:>9} "
+              f"{sm:>13}")
     print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
 

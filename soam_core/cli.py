@@ -280,7 +280,7 @@ class _TrackProgress(_Progress):
 TRACK_COLUMNS = ("frame", "name", "time", "start", "signals", "reconverged", "readout_at",
                  "stable", "units", "euler", "orientable", "components", "genus", "ref_euler",
                  "ref_orientable", "ref_components", "ref_genus", "homeomorphic",
-                 "unvisited_at_change", "cleared", "reaped", "lag_median", "lag_max")
+                 "unvisited_at_change", "cleared", "reaped", "lag_median", "lag_max", "settled")
 
 
 def _table_csv(rows) -> str:

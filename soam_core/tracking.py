@@ -536,6 +536,8 @@ class FrameReadout:
     reaped: int  # units removed during the frame
     lag_median: float  # units' distance from the frame's surface at the readout (working
     lag_max: float     # units): median and largest
+    settled: int | None  # signals into the frame until re-converged with a median lag
+    #                      of at most settle_tol × R, None if never
 
     def row(self) -> dict:
         d = dict(self.__dict__)
@@ -582,24 +584,32 @@ def _topo(model, dim):
     return analyse(snap.n_units, snap.edges, tris, dim), snap.positions
 
 
-def _lag(positions, frame: Source, n=40_000, seed=0):
-    """Median and largest distance of the units from the frame's surface (working
-    units), measured to a fresh sample of ``n`` of its points."""
+def _surface_tree(frame: Source, n=40_000, seed=0):
+    """A k-d tree of ``n`` points of the frame's surface (its own generator)."""
     from scipy.spatial import cKDTree
 
     X, _ = frame.sample(n, np.random.default_rng(seed))
-    d, _ = cKDTree(X).query(positions, k=1)
+    return cKDTree(X)
+
+
+def _lag(positions, tree):
+    """Median and largest distance of the units from the frame's surface (working units)."""
+    d, _ = tree.query(positions, k=1)
     return round(float(np.median(d)), 2), round(float(d.max()), 2)
 
 
 #: tracking's stranded-unit rule: a unit that has not won for this many times
 #: the unit count (signals) is removed (``reaper="units"``)
 REAP_PER_UNIT = 40
+#: a frame has settled when re-converged with the units' median distance from
+#: its surface at most this times R
+SETTLE_TOL = 0.1
 
 
 def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 0,
           signals_per_frame: int = 300_000, first_frame_signals: int = 5_000_000,
           batch: int = 5_000, reaper: str = "units", reap_per_unit: float = REAP_PER_UNIT,
+          settle_tol: float = SETTLE_TOL,
           progress: Callable[[object, float, int, dict], None] | None = None,
           stop: Callable[[], bool] | None = None) -> TrackResult:
     """One network, never reset, fed ``signals_per_frame`` signals of each frame in turn.
@@ -622,6 +632,11 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
     ``"units"`` (default) lowers it to ``reap_per_unit`` times the unit count
     at each frame change (never above the parameter), so units stranded in
     empty space go after a few tens of wins' worth of signals.
+
+    Re-convergence is topological, and a network can re-converge before its
+    units have caught up with the surface; ``settled`` is the first batch
+    after it at which the units' median distance from the frame's surface is
+    at most ``settle_tol`` × R.
     """
     p = params or SOAMParams()
     if reaper not in ("fixed", "units"):
@@ -652,7 +667,8 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
             lim = int(min(p.inactivity_limit or NEVER, max(1000, reap_per_unit * m.n_units_)))
             m.set_params(params=p.replace(inactivity_limit=lim))
         info = {"frame": k, "first": None, "first_topo": None, "unvisited": None,
-                "cleared": None}
+                "cleared": None, "settled": None}
+        tree = _surface_tree(source.frame)
         retry = False  # the last stop at an all-stable signal failed the check
         tb = time.perf_counter()
         before = state.seconds
@@ -676,12 +692,16 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
                 if stable_now(m, start):
                     info["first"] = state.signals - start
                     info["first_topo"] = (*_topo(m, p.dim), m.n_units_)
-                    if k == 0:
-                        break
                 else:
                     retry = True
+            if info["first"] is not None and info["settled"] is None:
+                pos = m._st["pos"][m._alive_index(), :source.ambient_dim]
+                if _lag(pos, tree)[0] <= settle_tol * p.R:
+                    info["settled"] = state.signals - start
             if progress is not None:
                 progress(m, state.seconds, k, info)
+            if k == 0 and info["first"] is not None:
+                break  # the first frame runs until it converges
         m = state.model
         if state.signals == start:  # interrupted before this frame's first batch
             break
@@ -692,7 +712,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
             (topo, pos, units), at, ok = info["first_topo"], info["first"], True
         else:
             (topo, pos), units, ok = _topo(m, p.dim), m.n_units_, False
-        lag = _lag(pos, source.frame)
+        lag = _lag(pos, tree)
         ref = source.frame.reference
         rows.append(FrameReadout(
             frame=k, name=source.frame.name, time=float(source.times[k]), start=start,
@@ -704,7 +724,8 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
                                                 "genus": ref.genus},
             homeomorphic=None if ref is None else bool(ok and homeomorphic(topo, ref)),
             unvisited_at_change=int(info["unvisited"] or 0), cleared=info["cleared"],
-            reaped=_removals(m) - removals0, lag_median=lag[0], lag_max=lag[1]))
+            reaped=_removals(m) - removals0, lag_median=lag[0], lag_max=lag[1],
+            settled=info["settled"]))
         if state.interrupted:
             break
     state.model.set_params(params=p)

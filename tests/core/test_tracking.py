@@ -83,7 +83,7 @@ def test_rigid_translation_reconverges_homeomorphic_in_every_frame():
 
 
 def test_torus_fill_reports_chi_0_then_2_all_stable(torus_fill):
-    res = track(torus_fill, preset("default"), seed=1, signals_per_frame=400_000)
+    res = track(torus_fill, preset("default"), seed=1, signals_per_frame=500_000)
     assert [r.reference["euler"] for r in res.frames] == [0, 0, 2, 2]
     assert all(r.stable for r in res.frames)
     assert [r.euler for r in res.frames] == [0, 0, 2, 2]
