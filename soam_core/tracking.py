@@ -630,7 +630,8 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
 
     ``reaper``: ``"fixed"`` keeps the parameters' ``inactivity_limit``;
     ``"units"`` (default) lowers it to ``reap_per_unit`` times the unit count
-    at each frame change (never above the parameter), so units stranded in
+    at each frame change (never above the parameter, and never when it is 0),
+    so units stranded in
     empty space go after a few tens of wins' worth of signals.
 
     Re-convergence is topological, and a network can re-converge before its
@@ -662,9 +663,9 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         end = start + int(signals_per_frame if k else first_frame_signals)
         state.max_signals = end
         removals0 = _removals(state.model) if state.signals else 0
-        if reaper == "units" and k > 0:
+        if reaper == "units" and k > 0 and p.inactivity_limit > 0:  # 0: never reap
             m = state.model
-            lim = int(min(p.inactivity_limit or NEVER, max(1000, reap_per_unit * m.n_units_)))
+            lim = int(min(p.inactivity_limit, max(1000, reap_per_unit * m.n_units_)))
             m.set_params(params=p.replace(inactivity_limit=lim))
         info = {"frame": k, "first": None, "first_topo": None, "unvisited": None,
                 "cleared": None, "settled": None}
