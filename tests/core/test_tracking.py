@@ -67,6 +67,16 @@ def test_rigid_morph_moves_by_the_step_in_the_shared_box():
     assert [f.reference.euler for f in src.frames] == [2, 2, 2]
 
 
+def test_rigid_morph_turns_about_z_through_the_centre():
+    src = make_morph("rigid", load_input("torus"), frames=2, step=0.0, turn=90.0)
+    X0, _ = src.frames[0].sample(3000, np.random.default_rng(7))
+    X1, _ = src.frames[1].sample(3000, np.random.default_rng(7))  # the same draws, turned
+    c = np.array([128.0, 128.0])  # the torus's centre in the shared box (a square in x, y)
+    turned = np.stack([c[0] - (X0[:, 1] - c[1]), c[1] + (X0[:, 0] - c[0])], axis=1)
+    assert np.allclose(X1[:, :2], turned, atol=1e-6)
+    assert np.allclose(X1[:, 2], X0[:, 2])
+
+
 FAST = preset("default").replace(R=35)
 
 
