@@ -127,10 +127,9 @@ def marching_tetrahedra(fn: Callable[[np.ndarray], np.ndarray], lo, hi, h: float
     s = (va / (va - vb))[:, None]
     V = G[ua] + s * (G[ub] - G[ua])
     F = inv.reshape(-1, 3).astype(np.int64)
-    # orient outward: along the gradient, estimated from the values at the edge ends
-    grad_dir = np.zeros_like(V)
-    w = np.sign(vb - va)[:, None] * (G[ub] - G[ua])
-    grad_dir += w
+    # orient outward, up the gradient: each vertex's edge points from its lower to its
+    # higher end
+    grad_dir = np.sign(vb - va)[:, None] * (G[ub] - G[ua])
     fnrm = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     gd = grad_dir[F].sum(axis=1)
     flip = (fnrm * gd).sum(1) < 0
