@@ -63,7 +63,7 @@ class SOAMParams:
     r_min_spacing: float = _num(0.0, 0.0, 100.0, "c_s",
                                 "If > 0 and the input is a finite sample, r_min is raised to "
                                 "c_s times the median nearest-sample distance (0 = off).")
-    r_min_local: float = _num(0.0, 0.0, 100.0, "c_loc",
+    r_min_local: float = _num(2.5, 0.0, 100.0, "c_loc",
                               "If > 0 and the input is a finite sample, a winner's threshold "
                               "never drops below c_loc times the local sample spacing at the "
                               "signal (radius of its 6 nearest samples) (0 = off).")
@@ -102,7 +102,7 @@ class SOAMParams:
     eta_b: float = _num(0.5, 0.0, 1.0, "η_b", "Winner learning rate (multiplied by f_b).")
     eta_n: float = _num(0.005, 0.0, 1.0, "η_n",
                         "Neighbour learning rate (multiplied by f_n).")
-    eta_stable: float = _num(0.01, 0.0, 1.0, "η_stable",
+    eta_stable: float = _num(0.0, 0.0, 1.0, "η_stable",
                              "Winner learning rate when the winner is stable (× f_b).")
     T_age: int = _num(30, 1, 100000, "T_age", "Maximum connection age.", integer=True)
     aging_exemption: str = _choice("regular", AGING_EXEMPTIONS,
@@ -116,13 +116,13 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
-    hole_wins: int = _num(30, 0, 10**6, "T_hole",
+    hole_wins: int = _num(0, 0, 10**6, "T_hole",
                           "A unit that stays on the rim of a hole (CONNECTED, or HALF_DISK / "
                           "BOUNDARY unless boundaries are stable) for more than this many "
                           "wins in a row habituates its insertion threshold like a singular "
                           "one, so the network refines where holes persist and only there "
                           "(0 = off, the paper: only singular units refine).", integer=True)
-    hole_spacing: float = _num(2.0, 0.0, 100.0, "c_h",
+    hole_spacing: float = _num(4.0, 0.0, 100.0, "c_h",
                                "Finite samples: a hole's rim refines (see T_hole) only while "
                                "its threshold is above c_h times the local sample spacing "
                                "(radius of the 6 nearest samples); below that the sample is "
@@ -137,7 +137,7 @@ class SOAMParams:
                               "network starts: it applies only if its first signals come with "
                               "normals, and on such a network a new value weighs the next "
                               "signals (0 = off).", live=False)
-    normal_spread: float = _num(0.0, 0.0, 1.0, "c_ns",
+    normal_spread: float = _num(0.5, 0.0, 1.0, "c_ns",
                                 "Mesh vertices with the lift on: each signal's normal is "
                                 "blended with a random neighbour vertex's by a uniform "
                                 "fraction up to c_ns, so that at a sharp crease the lifted "
@@ -262,12 +262,12 @@ PRESETS: dict[str, SOAMParams] = {
     # [P09] §V.C exactly: one parameter set for all the paper's experiments.
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
                         normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0,
-                        sample_weights="uniform", hole_wins=0),
+                        sample_weights="uniform", r_min_local=0.0, normal_spread=0.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
-                        hole_wins=0),
+                        r_min_local=0.0, normal_spread=0.0),
 }
 
 
