@@ -72,7 +72,8 @@ I_ADAPT_CONN = 11  # CONNECTED winners habituate r too ([JS] ADAPT_CONNECTED)
 I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_DISK)
 I_GRIDD = 13  # the grid hashes the first I_GRIDD coordinates (0 = all d)
 I_HOLE_WINS = 14  # a unit on a hole's rim for more wins than this refines (0 = never)
-N_IP = 15
+I_RIM_N = 15  # units flagged in ``rim`` (on a short boundary loop: a hole, not a border)
+N_IP = 16
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -608,7 +609,7 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
 # =============================================================================== step
 @njit(cache=True, nogil=True)
 def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
-                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt, hw):
+                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt, hw, rim):
     """Feed signals ``X[start:stop]`` to the network, one SOAM iteration each.
 
     Parameters
@@ -629,6 +630,10 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     hw : (C,) int64
         Each unit's run of consecutive wins on a hole's rim (CONNECTED, and
         HALF_DISK / BOUNDARY unless boundaries are stable).
+    rim : (C,) int8
+        1 for the units on a short loop of boundary edges (set between batches
+        by the caller, when boundaries are stable): a small hole, not the
+        input's border. They refine and are not stable.
 
     Returns
     -------
@@ -668,6 +673,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     adapt_half = ip[I_ADAPT_HALF]
     hole_wins = ip[I_HOLE_WINS]
     hole_sp = fp[F_HOLE_SPACING]
+    rim_n = ip[I_RIM_N] if bstable != 0 else 0
     use_nrm = fp[F_NCOS]
 
     kq = 3 if (face != 0 and dim == 2) else 2
@@ -758,6 +764,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                           head, nxt, prv, bucket, free, cnt, gd)
             lt[v] = -1
             hw[v] = 0
+            rim[v] = 0
             for i in range(d):
                 unrm[v, i] = NX[k, i]
             if alive[s] and _slot(nbr, deg, b, s) >= 0:
@@ -807,7 +814,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             hw[b] += 1
         else:
             hw[b] = 0
-        if (ns == SINGULAR or (adapt_conn != 0 and ns == CONNECTED)
+        on_rim = rim_n > 0 and rim[b] != 0 and (ns == HALF_DISK or ns == BOUNDARY)
+        if (ns == SINGULAR or on_rim or (adapt_conn != 0 and ns == CONNECTED)
                 or (hole_wins > 0 and hw[b] > hole_wins and thr[b] > hole_sp * S[k])
                 or (adapt_half != 0 and (ns == HALF_DISK or ns == BOUNDARY))):
             thr[b] += (alpha_r * (R - thr[b]) - 1.0) / tau_hab
@@ -827,7 +835,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                 thr[b] = lo
 
         # 9. landmarks: the winner, and its neighbours unless it is stable
-        stable_b = _is_stable(ns, bstable)
+        stable_b = _is_stable(ns, bstable) and not on_rim
         n_move = 0 if (stable_b or eta_n == 0.0) else deg[b]
         for a in range(-1, n_move):
             if a < 0:
@@ -862,7 +870,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         nst = counts[PATCH]
         if bstable != 0:
             nst += counts[BOUNDARY]
-        if nst == cnt[C_NALIVE]:
+        if nst == cnt[C_NALIVE] and rim_n == 0:
             if cnt[C_STABLESINCE] < 0:
                 cnt[C_STABLESINCE] = tick
             if cnt[C_FIRSTCONV] < 0:

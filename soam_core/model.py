@@ -214,6 +214,7 @@ class SOAM:
         st["loc"] = np.zeros(C, dtype=np.int64)
         st["lt"] = np.full(C, -1, dtype=np.int8)
         st["hw"] = np.zeros(C, dtype=np.int64)
+        st["rim"] = np.zeros(C, dtype=np.int8)
         cnt = np.zeros(K.N_CNT, dtype=np.int64)
         cnt[K.C_FIRSTCONV] = -1
         cnt[K.C_STABLESINCE] = -1
@@ -227,7 +228,7 @@ class SOAM:
         C = st["pos"].shape[0]
         C2 = 2 * C
         for k in ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
-                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "hw"):
+                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "hw", "rim"):
             a = st[k]
             fill = -1 if k in ("nbr", "nxt", "prv", "bucket", "lt") else (1 if k == "firing" else 0)
             new = np.full((C2,) + a.shape[1:], fill, dtype=a.dtype)
@@ -275,6 +276,29 @@ class SOAM:
         K.grid_rebuild(st["pos"], st["alive"], st["cnt"][K.C_HIWATER], h, st["head"],
                        st["nxt"], st["prv"], st["bucket"], self._grid_d)
 
+    def _mark_rims(self) -> int:
+        """Flag (``rim``) the units on a loop of at most ``hole_loop`` boundary edges:
+        on an open input such a loop is a small hole in the network, not the
+        input's border (a border that short is below the network's resolution,
+        and refining its units resolves it into a longer loop).  Returns the count."""
+        from .topology import short_boundary_loops
+
+        st = self._st
+        hi = int(st["cnt"][K.C_HIWATER])
+        rim = st["rim"]
+        rim[:] = 0
+        nbr = st["nbr"][:hi]
+        i, a = np.nonzero(nbr >= 0)
+        j = nbr[i, a]
+        keep = i < j
+        if not keep.any():
+            return 0
+        flags = short_boundary_loops(hi, np.stack([i[keep], j[keep]], axis=1),
+                                     self._p.hole_loop)
+        flags &= st["alive"][:hi]
+        rim[:hi] = flags
+        return int(flags.sum())
+
     def _packed_params(self):
         p = self._p
         fp = np.zeros(K.N_FP)
@@ -310,6 +334,7 @@ class SOAM:
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
         ip[K.I_GRIDD] = self._grid_d
         ip[K.I_HOLE_WINS] = p.hole_wins
+        ip[K.I_RIM_N] = self._mark_rims() if (self.boundary_stable_ and p.hole_loop > 0) else 0
 
         return fp, ip
 
@@ -402,7 +427,7 @@ class SOAM:
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
-                                      st["cnt"], st["unrm"], st["lt"], st["hw"])
+                                      st["cnt"], st["unrm"], st["lt"], st["hw"], st["rim"])
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
             elif status == K.STATUS_NEED_DEGREE:
@@ -410,6 +435,10 @@ class SOAM:
             else:
                 self._regrid()
                 if status == K.STATUS_CONVERGED:
+                    if self.boundary_stable_ and self._p.hole_loop > 0 and self._mark_rims():
+                        # a hole opened within the batch: not converged after all
+                        st["cnt"][K.C_STABLESINCE] = -1
+                        continue
                     break
         return k
 

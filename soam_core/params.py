@@ -128,6 +128,13 @@ class SOAMParams:
                                "(radius of the 6 nearest samples); below that the sample is "
                                "too sparse to witness a finer network (fresh samples: no "
                                "limit).")
+    hole_loop: int = _num(6, 0, 1000, "L_h",
+                          "Open inputs (boundaries stable): a loop of at most this many "
+                          "boundary edges is a small hole in the network, not the input's "
+                          "border: its units refine like singular ones and do not count as "
+                          "stable, so the run does not stop on it (a border that short is "
+                          "below the network's resolution, and refining resolves it into a "
+                          "longer loop; 0 = off).", integer=True)
     normal_lift: float = _num(6.0, 0.0, 1000.0, "λ_n",
                               "Mesh inputs: if > 0, units compete in position-and-normal "
                               "space, a signal at x with unit normal n being the point "
@@ -262,12 +269,13 @@ PRESETS: dict[str, SOAMParams] = {
     # [P09] §V.C exactly: one parameter set for all the paper's experiments.
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
                         normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0,
-                        sample_weights="uniform", r_min_local=0.0, normal_spread=0.0),
+                        sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
+                        hole_loop=0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
-                        r_min_local=0.0, normal_spread=0.0),
+                        r_min_local=0.0, normal_spread=0.0, hole_loop=0),
 }
 
 

@@ -221,6 +221,11 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     if bstable:
         fresh = fresh | (lt == K.LINK_HALF_SPHERE)
     verified = bool(snap.n_units > 0 and fresh.all() and stable.all())
+    if verified and bstable and params.hole_loop > 0 and params.dim == 2:
+        # a short loop of boundary edges is a hole, not the border (see hole_loop)
+        from .topology import short_boundary_loops
+
+        verified = not short_boundary_loops(snap.n_units, snap.edges, params.hole_loop).any()
     converged = bool(model.converged_ and verified)
     if params.dim == 2:
         tris, _ = orient_triangles(snap.triangles)
@@ -235,6 +240,11 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     if not converged:
         res.diagnosis = diagnose(snap, history)
         remedy = remedy_for(res.diagnosis["symptom"], source, params)
+        if res.diagnosis["symptom"] == "refining" and \
+                res.diagnosis["persistent_states"].get("singular"):
+            also = remedy_for("b", source, params)  # what to try if they stay
+            if also:
+                remedy += f"; if the singular units stay, {also}"
         if remedy:
             res.diagnosis["remedy"] = remedy
     return res

@@ -80,6 +80,29 @@ def triangles_from_edges(n_vertices: int, edges: np.ndarray) -> np.ndarray:
     return _cliques3(indptr, indices).astype(np.int32)
 
 
+def short_boundary_loops(n_vertices: int, edges: np.ndarray, max_edges: int) -> np.ndarray:
+    """(n_vertices,) bool: the vertices on a component of boundary edges (edges of
+    exactly one 3-clique) that has at most ``max_edges`` edges: a small hole of the
+    complex rather than a border."""
+    out = np.zeros(n_vertices, dtype=bool)
+    tris = triangles_from_edges(n_vertices, edges)
+    if len(tris) == 0 or max_edges < 3:
+        return out
+    sides = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [0, 2]]]), axis=1)
+    key, count = np.unique(sides, axis=0, return_counts=True)
+    b = key[count == 1]
+    if len(b) == 0:
+        return out
+    g = coo_matrix((np.ones(len(b)), (b[:, 0], b[:, 1])), shape=(n_vertices, n_vertices))
+    _, label = connected_components(g, directed=False)
+    comp_edges = np.bincount(label[b[:, 0]], minlength=label.max() + 1)
+    short = comp_edges <= max_edges
+    on_b = np.zeros(n_vertices, dtype=bool)
+    on_b[b.ravel()] = True
+    out[on_b & short[label]] = True
+    return out
+
+
 def _edge_incidence(tris: np.ndarray):
     """Per triangle-side: undirected edge id, and +1/-1 for its direction."""
     t = np.asarray(tris, dtype=np.int64)

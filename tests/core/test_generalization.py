@@ -150,7 +150,7 @@ def test_a_persistent_hole_refines_only_after_hole_wins(hole_wins):
 @pytest.mark.parametrize("spacing", [5.0, 20.0])
 def test_holes_refine_only_while_the_sample_can_witness_a_finer_network(spacing):
     """c_h = 2: a hole's rim refines while r > 2 × the local sample spacing."""
-    m, a, c = _two_unit_model(5)
+    m, a, c = _two_unit_model(5, hole_spacing=2.0, r_min_local=0.0)
     X = np.empty((800, 3))
     X[0::2] = a
     X[1::2] = c
@@ -202,7 +202,11 @@ def test_presets_paper_and_jsoam_keep_the_papers_protocol():
         assert p.sample_weights == "uniform" and p.hole_wins == 0
         assert p.sample_jitter == 0 and p.normal_lift == 0
     d = preset("default")
-    assert d.sample_weights == "area" and d.hole_wins == 30 and d.hole_spacing == 2.0
+    assert d.sample_weights == "area" and d.r_min_local == 2.5 and d.eta_stable == 0.0
+    assert d.hole_wins == 0  # an option: it over-refined fresh-sample runs
+    for name in ("paper", "jsoam"):
+        p = PRESETS[name]
+        assert p.r_min_local == 0.0 and p.normal_spread == 0.0
 
 
 def _fake_snapshot(n_units):

@@ -140,9 +140,10 @@ def test_moebius_strip_converges_and_is_certified_non_orientable():
 
 
 def test_a_result_with_extra_holes_is_not_homeomorphic():
-    # the hemisphere often ends with holes (each one an extra boundary loop); whatever
-    # this run ends with, the certificate must say yes exactly for one disk
-    r = run(make_shape("hemisphere"), SOAMParams(), seed=0, max_signals=300_000)
+    # without the short-loop rule the hemisphere often ends with holes (each one an
+    # extra boundary loop); whatever this run ends with, the certificate must say yes
+    # exactly for one disk
+    r = run(make_shape("hemisphere"), SOAMParams(hole_loop=0), seed=0, max_signals=300_000)
     chi, loops = euler_and_loops(r.triangles)
     assert (chi, loops) == (r.topology.euler, r.topology.boundary_loops)
     disk = r.topology.n_components == 1 and (chi, loops) == (1, 1) and r.topology.manifold
@@ -228,3 +229,45 @@ def test_bench_open_option_reaches_the_run(tmp_path):
         used[bool(flag)] = doc["jobs"][0]["boundary_stable"]
         assert doc["open"] is bool(flag)
     assert used == {False: False, True: True}
+
+
+def _disk_with_quad_hole():
+    """A 4 × 4 grid of squares, each split by a diagonal, with the middle
+    square's diagonal removed: a disk whose border has 16 edges, pierced by a
+    hole of 4 edges (the quad of the paper's Fig. 5)."""
+    n = 5
+    idx = lambda i, j: i * n + j  # noqa: E731
+    E = set()
+    for i in range(n):
+        for j in range(n):
+            if i + 1 < n:
+                E.add((idx(i, j), idx(i + 1, j)))
+            if j + 1 < n:
+                E.add((idx(i, j), idx(i, j + 1)))
+            if i + 1 < n and j + 1 < n and (i, j) != (1, 1):
+                E.add((idx(i, j), idx(i + 1, j + 1)))
+    return n * n, np.array(sorted(E)), [idx(1, 1), idx(2, 1), idx(1, 2), idx(2, 2)]
+
+
+def test_short_boundary_loops_are_the_holes_not_the_border():
+    from soam_core.topology import short_boundary_loops
+
+    n, E, quad = _disk_with_quad_hole()
+    flags = short_boundary_loops(n, E, 6)
+    assert sorted(np.nonzero(flags)[0].tolist()) == sorted(quad)
+    assert not short_boundary_loops(n, E, 3).any()  # a loop of 4 is longer than 3
+    assert short_boundary_loops(n, E, 16).sum() == 16 + 4  # now the border too
+
+
+def test_a_small_hole_on_an_open_input_keeps_the_run_going_until_it_closes():
+    """hemisphere, seed 1: without the rule the run stops on a network with two
+    small holes (χ −1, 3 loops, not homeomorphic); with it (hole_loop = 6, the
+    default) the holes' units refine and the run ends as one disk."""
+    src = make_shape("hemisphere")
+    r0 = run(src, SOAMParams(hole_loop=0), seed=1, max_signals=3_000_000)
+    assert r0.converged and not r0.homeomorphic
+    assert (r0.topology.euler, r0.topology.boundary_loops) == (-1, 3)
+    r = run(src, SOAMParams(), seed=1, max_signals=3_000_000)
+    assert r.converged and r.homeomorphic, r.verdict()
+    assert (r.topology.euler, r.topology.boundary_loops) == (1, 1)
+    assert r.snapshot.signals > r0.snapshot.signals
