@@ -1,0 +1,108 @@
+"""Status bar, banner and summary numbers of the main window (a mixin of MainWindow)."""
+
+from __future__ import annotations
+
+from qtpy import QtWidgets
+
+from .controller import Frame
+
+__all__ = ["StatusMixin"]
+
+
+class StatusMixin:
+    """The status bar fields, the end-of-run banner and the Summary's numbers."""
+
+    def _build_status(self):
+        sb = self.statusBar()
+        self.status_fields = {}
+        for key, width in (("state", 150), ("signals", 130), ("units", 90), ("rate", 130),
+                           ("stable", 100), ("topology", 230), ("rec", 110)):
+            lab = QtWidgets.QLabel("")
+            lab.setObjectName(f"status_{key}")
+            lab.setMinimumWidth(width)
+            sb.addPermanentWidget(lab)
+            self.status_fields[key] = lab
+
+    def _on_playing_changed(self, playing: bool):
+        a = self.actions_["play"]
+        a.setText("Pause" if playing else "Play")
+        a.setIcon(self.style().standardIcon(QtWidgets.QStyle.SP_MediaPause if playing
+                                            else QtWidgets.QStyle.SP_MediaPlay))
+        self._update_state_label()
+
+    def _update_state_label(self):
+        c = self.controller
+        if c.worker is None:
+            txt = "no input"
+        elif c.result is not None:
+            txt = "converged" if c.result.converged else "stopped (budget)"
+        else:
+            txt = "running" if c.playing else "paused"
+        self.status_fields["state"].setText("● " + txt)
+
+
+    def _on_run_finished(self, result):
+        r = result.report()
+        self._topology = (result.snapshot.signals, result.topology)
+        g = "–" if r["genus"] is None else r["genus"]
+        topo = (f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
+                f"genus {g}")
+        if r["converged"]:
+            h = r["homeomorphic"]
+            if h is True:
+                txt, bg = (f"✔ Converged after {r['signals']:,} signals, {r['units']} units: "
+                           f"{topo} — homeomorphic to the input."), "#1e7b34"
+            elif h is False:
+                ref = r["reference"]
+                txt, bg = (f"Converged after {r['signals']:,} signals: {topo} — NOT "
+                           f"homeomorphic to the input (input χ = {ref['euler']})."), "#b36b00"
+            else:
+                txt, bg = (f"✔ Converged after {r['signals']:,} signals, {r['units']} units: "
+                           f"{topo} (the input's own topology is unknown)."), "#1e7b34"
+        else:
+            why = (r.get("diagnosis") or {}).get("explanation", "")
+            txt, bg = (f"Stopped after {r['signals']:,} signals without converging"
+                       + (f": {why}" if why else ".")), "#7a2020"
+        self.banner.setText(txt)
+        self.banner.setStyleSheet(f"QLabel#banner {{ background: {bg}; color: white; "
+                                  "font-weight: bold; padding: 6px; }")
+        self.banner.setVisible(True)
+        self.statusBar().showMessage(result.verdict(), 10000)
+        self._update_state_label()
+
+    def _on_run_failed(self, msg, tb):
+        self.show_error("The run stopped", msg, tb)
+        self._update_state_label()
+
+    def _update_numbers(self, f: Frame):
+        s = f.snapshot
+        F = self.summary_fields
+        S = self.status_fields
+        F["signals"].setText(f"{s.signals:,}")
+        F["units"].setText(f"{s.n_units:,}")
+        F["edges"].setText(f"{len(s.edges):,} / {len(s.triangles):,}")
+        rate = f"{f.signals_per_s:,.0f}" if self.controller.playing else "–"
+        F["rate"].setText(rate)
+        F["stable"].setText(f"{100 * s.stable_fraction:.1f} %")
+        S["signals"].setText(f"signals {s.signals:,}")
+        S["units"].setText(f"units {s.n_units:,}")
+        S["rate"].setText(f"{rate} signals/s")
+        S["stable"].setText(f"stable {100 * s.stable_fraction:.0f} %")
+        if self._topology is not None:
+            sig, t = self._topology
+            g = "–" if t.genus is None else str(t.genus)
+            F["euler"].setText(str(t.euler))
+            F["orientable"].setText("yes" if t.orientable else "no")
+            F["genus"].setText(g)
+            S["topology"].setText(f"χ {t.euler}, {'orientable' if t.orientable else 'non-or.'}"
+                                  f", genus {g}")
+        res = self.controller.result
+        F["converged"].setText(
+            "yes" if (res is not None and res.converged) else
+            ("no (budget spent)" if res is not None else
+             ("all units stable" if s.converged else "not yet")))
+        if res is not None and res.converged:
+            h = res.homeomorphic
+            F["homeomorphic"].setText({True: "yes", False: "NO", None: "n/a"}[h])
+        else:
+            F["homeomorphic"].setText("–")
