@@ -62,13 +62,20 @@ def _temp_sibling(path: Path) -> Path:
 class MovieRecorder:
     """Record the 3D view as MP4 (H.264 through imageio-ffmpeg) or GIF.
 
-    Frames are appended by the scene after each drawn frame (``write``).  The
-    movie is written to a temporary file and renamed on :meth:`close`.
+    Frames are appended by the scene after each drawn frame (``write``), or
+    given as images (``append``, e.g. a replay of the timeline).  Every frame
+    has the size of the first one: a view that changes size while recording
+    (the end-of-run banner, a resized window) is scaled to fit and padded with
+    the background colour, so the encoder never sees two sizes.  The movie is
+    written to a temporary file and renamed on :meth:`close`; if writing a
+    frame fails, the frames written so far are still saved (see
+    :attr:`saved_after_error`) and :class:`ExportError` is raised.
     Playback runs at ``fps``; each frame is one drawn snapshot, so with
     speed = N signals per frame the movie shows N signals per movie frame.
     """
 
-    def __init__(self, path, fps: int = 30, quality: int = 7):
+    def __init__(self, path, fps: int = 30, quality: int = 7,
+                 size: tuple[int, int] | None = None, pad_rgb=(38, 40, 46)):
         self.path = Path(path)
         ext = self.path.suffix.lower()
         if ext not in MOVIE_FORMATS:
@@ -83,48 +90,92 @@ class MovieRecorder:
         self.fps = int(fps)
         self.quality = int(quality)
         self.frames = 0
+        #: (width, height) of every frame: the first frame's (even) size unless given
+        self.size = None if size is None else (_even(size[0]), _even(size[1]))
+        self.pad_rgb = tuple(int(c) for c in pad_rgb)
+        #: frames that had to be scaled to the movie's size
+        self.fitted = 0
+        #: the path of the movie saved after a write error (None: no error, or nothing saved)
+        self.saved_after_error: Path | None = None
         self._tmp = _temp_sibling(self.path)
-        self._plotter = None
+        self._writer = None
         self.active = False
 
-    def start(self, plotter) -> None:
+    @property
+    def is_gif(self) -> bool:
+        return self.path.suffix.lower() == ".gif"
+
+    def start(self, plotter=None) -> None:
+        """Open the encoder (``plotter`` is accepted for compatibility, not needed)."""
+        from imageio import get_writer
+
         try:
-            if self.path.suffix.lower() == ".mp4":
-                # macro_block_size=2: any even frame size is encoded as is
-                plotter.open_movie(str(self._tmp), framerate=self.fps, quality=self.quality,
-                                   macro_block_size=2)
+            if self.is_gif:
+                self._writer = get_writer(str(self._tmp), mode="I", loop=0, palettesize=256,
+                                          subrectangles=True, duration=1000 / self.fps)
             else:
-                plotter.open_gif(str(self._tmp), fps=self.fps, subrectangles=True)
+                # macro_block_size=2: any even frame size is encoded as is
+                self._writer = get_writer(str(self._tmp), format="FFMPEG", fps=self.fps,
+                                          quality=self.quality, macro_block_size=2)
         except Exception as e:
             self._discard()
             raise ExportError(f"{self.path}: cannot start the movie ({e})") from None
-        self._plotter = plotter
         self.active = True
 
     def write(self, plotter) -> None:
         """Render the view and append it as one frame."""
+        plotter.render()
         if not self.active:
-            plotter.render()
+            return
+        self.append(np.asarray(plotter.image))
+
+    def fit(self, image: np.ndarray) -> np.ndarray:
+        """``image`` (h, w, 3|4) as an RGB frame of the movie's size: scaled to fit,
+        keeping its aspect ratio, and centred on the background colour."""
+        img = np.ascontiguousarray(np.asarray(image)[..., :3], dtype=np.uint8)
+        h, w = img.shape[:2]
+        if self.size is None:
+            self.size = (_even(w), _even(h))
+        W, H = self.size
+        if (w, h) == (W, H):
+            return img
+        self.fitted += 1
+        if (w - W) in (0, 1) and (h - H) in (0, 1):  # an odd size cut to even
+            return np.ascontiguousarray(img[:H, :W])
+        from PIL import Image
+
+        s = min(W / w, H / h)
+        nw, nh = max(1, min(W, round(w * s))), max(1, min(H, round(h * s)))
+        small = np.asarray(Image.fromarray(img).resize((nw, nh), Image.BILINEAR))
+        out = np.empty((H, W, 3), np.uint8)
+        out[:] = self.pad_rgb
+        y0, x0 = (H - nh) // 2, (W - nw) // 2
+        out[y0:y0 + nh, x0:x0 + nw] = small
+        return out
+
+    def append(self, image: np.ndarray) -> None:
+        """Append one image as a frame (fitted to the movie's size)."""
+        if not self.active:
             return
         try:
-            plotter.write_frame()
+            self._writer.append_data(self.fit(image))
         except Exception as e:
-            self.abort()
-            raise ExportError(f"{self.path}: writing frame {self.frames + 1} failed ({e})") \
+            n = self.frames
+            self.saved_after_error = self._finish_after_error()
+            kept = (f"; the first {n} frames were saved to {self.saved_after_error}"
+                    if self.saved_after_error else "")
+            raise ExportError(f"{self.path}: writing frame {n + 1} failed ({e}){kept}") \
                 from None
         self.frames += 1
 
     def close(self) -> Path | None:
         """Finish the file; returns its path (None if no frame was written)."""
-        if self._plotter is None:
+        if self._writer is None:
             return None
         self.active = False
-        w = getattr(self._plotter, "mwriter", None)
-        self._plotter.mwriter = None
-        self._plotter = None
+        w, self._writer = self._writer, None
         try:
-            if w is not None:
-                w.close()
+            w.close()
         except Exception as e:
             self._discard()
             raise ExportError(f"{self.path}: finishing the movie failed ({e})") from None
@@ -135,12 +186,16 @@ class MovieRecorder:
         os.chmod(self.path, 0o644)
         return self.path
 
+    def _finish_after_error(self) -> Path | None:
+        try:
+            return self.close()
+        except Exception:
+            self._discard()
+            return None
+
     def abort(self) -> None:
         self.active = False
-        w = getattr(self._plotter, "mwriter", None) if self._plotter is not None else None
-        if self._plotter is not None:
-            self._plotter.mwriter = None
-            self._plotter = None
+        w, self._writer = self._writer, None
         if w is not None:
             try:
                 w.close()
@@ -153,6 +208,11 @@ class MovieRecorder:
             self._tmp.unlink()
         except OSError:
             pass
+
+
+def _even(n) -> int:
+    n = int(n)
+    return max(2, n - (n % 2))
 
 
 def save_network_file(path, snapshot) -> None:

@@ -131,6 +131,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
             "Refused: " + m, 6000))
         self.scene.unit_picked.connect(self._on_unit_picked)
         self.scene.file_dropped.connect(self.open_input)
+        self.scene.recording_failed.connect(self._on_recording_failed)
         self.timer = QtCore.QTimer(self)
         self.timer.setInterval(max(1, int(1000 / self.settings.max_fps)))
         self.timer.timeout.connect(self._on_frame_tick)

@@ -66,6 +66,17 @@ class ExportsMixin:
             self.statusBar().showMessage(f"Saved {path} ({rec.frames} frames)", 6000)
         return path
 
+    def _on_recording_failed(self, msg: str) -> None:
+        """A frame could not be written: the recorder is gone (the frames so far are
+        saved if they could be), so the toolbar and status bar say so too."""
+        rec, self.recorder = self.recorder, None
+        self.scene.recorder = None
+        self.actions_["record"].setText("Record movie…")
+        self.status_fields["rec"].setText("")
+        if rec is not None:
+            rec.abort()  # closes nothing twice: the recorder finished itself
+        self.show_error("Movie recording failed", msg)
+
     @_guarded("Movie recording failed")
     def _on_record_triggered(self, checked=False):
         if self.recorder is not None:

@@ -22,6 +22,7 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkMapper, vtkPointPicker
 
 from soam_core import UnitState
+from soam_core.export import ExportError
 
 from . import _polydata as P
 from .style import (BACKGROUND, BACKGROUND_TOP, EDGE_COLOUR, FACE_COLOUR, HIGHLIGHT_COLOUR,
@@ -87,6 +88,8 @@ class SceneView(QtWidgets.QWidget):
     file_dropped = QtCore.Signal(str)
     #: emitted after each drawn frame: (serial, seconds the draw took)
     frame_drawn = QtCore.Signal(int, float)
+    #: writing a movie frame failed: the message (the recorder is detached first)
+    recording_failed = QtCore.Signal(str)
 
     def __init__(self, settings: ViewSettings | None = None, parent=None):
         super().__init__(parent)
@@ -307,7 +310,11 @@ class SceneView(QtWidgets.QWidget):
         if self._closed:
             return
         if self.recorder is not None and self.recorder.active:
-            self.recorder.write(self.plotter)  # renders, then appends the frame
+            try:
+                self.recorder.write(self.plotter)  # renders, then appends the frame
+            except ExportError as e:
+                self.recorder = None
+                self.recording_failed.emit(str(e))
         else:
             self.plotter.render()
 
