@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import random
 import time
+import traceback
 
 from qtpy import QtCore, QtWidgets
 
@@ -61,6 +62,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self._draw_clock = DrawClock()
         self._draw_mark = (0.0, 0.0)
         self._closing = False
+        self._draw_failed = False  # a drawing error was reported (once)
         self.recorder: MovieRecorder | None = None
 
         self.controller = RunController(params or sc.preset("default"), self)
@@ -290,7 +292,13 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self._drawn = f
         if f.topology is not None:
             self._topology = (f.snapshot.signals, f.topology)
-        self.scene.show_frame(f)
+        try:
+            self.scene.show_frame(f)
+        except Exception as e:  # the numbers below must not go stale with the picture
+            if not self._draw_failed:
+                self._draw_failed = True
+                self.show_error("Drawing failed", f"{type(e).__name__}: {e}",
+                                traceback.format_exc())
         if flat_out or now - self._last_chart > 0.15:
             self.chart.refresh()
             self._last_chart = now

@@ -44,6 +44,10 @@ class StatusMixin:
     def _on_run_finished(self, result):
         r = result.report()
         self._topology = (result.snapshot.signals, result.topology)
+        # the Summary shows the result itself, whether or not its frame gets drawn
+        run_id = getattr(self.controller.worker, "run_id", 0)
+        self._update_numbers(Frame(result.snapshot, run_id, -1, 0.0, result.topology,
+                                   result.link_types, result))
         g = "–" if r["genus"] is None else r["genus"]
         topo = (f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
                 f"genus {g}")
