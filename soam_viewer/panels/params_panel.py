@@ -80,11 +80,22 @@ class _NumericRow(QtCore.QObject):
         self.slider.setRange(0, _STEPS)
         self.slider.setToolTip(tip)
         self.slider.setObjectName(f"slider_{name}")
+        # fine keyboard steps (arrows: 1/1000 of the range, PgUp/PgDn: 1/50), ticks at
+        # tenths, and the value beside the handle while dragging
+        self.slider.setSingleStep(1)
+        self.slider.setPageStep(_STEPS // 50)
+        self.slider.setTickPosition(QtWidgets.QSlider.TicksBelow)
+        self.slider.setTickInterval(_STEPS // 10)
+        self.slider.sliderMoved.connect(self._show_drag_value)
         self.edit = QtWidgets.QLineEdit()
         self.edit.setObjectName(f"edit_{name}")
         self.edit.setToolTip(tip)
         self.edit.setFixedWidth(72)
         self.edit.setAlignment(QtCore.Qt.AlignRight)
+        #: a typed value refused as inconsistent with the others (e.g. r_min >= R); it
+        #: is applied as soon as another change makes it valid
+        self.pending = None
+        self._typing = False
         self.set_value(value)
         self.slider.valueChanged.connect(self._on_slider_value)
         self.edit.editingFinished.connect(self._on_edit_finished)
@@ -110,11 +121,19 @@ class _NumericRow(QtCore.QObject):
 
     def set_value(self, v) -> None:
         self.value = v
-        self.slider.blockSignals(True)
-        self.slider.setValue(self.to_pos(v))
-        self.slider.blockSignals(False)
+        self.move_slider(v)
         self.edit.setText(_fmt(v, self.integer))
+        self.pending = None
         self.set_error(None)
+
+    def move_slider(self, v) -> None:
+        """Put the slider at ``v`` without emitting (a step off is left alone, so a
+        drag is not fought by the rounding of the value it set)."""
+        pos = self.to_pos(v)
+        if abs(pos - self.slider.value()) > 1 or not self.slider.isSliderDown():
+            self.slider.blockSignals(True)
+            self.slider.setValue(pos)
+            self.slider.blockSignals(False)
 
     def set_error(self, msg: str | None) -> None:
         if msg:
@@ -123,6 +142,15 @@ class _NumericRow(QtCore.QObject):
         else:
             self.edit.setStyleSheet("")
             self.edit.setToolTip(self.label.toolTip())
+
+    def drag_text(self, pos: int) -> str:
+        return f"{self.info.get('symbol', self.name)} = {_fmt(self.from_pos(pos), self.integer)}"
+
+    def _show_drag_value(self, pos: int) -> None:
+        sl = self.slider
+        x = int(sl.width() * pos / _STEPS)
+        QtWidgets.QToolTip.showText(sl.mapToGlobal(QtCore.QPoint(x, -sl.height())),
+                                    self.drag_text(pos), sl)
 
     def _on_slider_value(self, pos: int) -> None:
         self.proposed.emit(self.name, self.from_pos(pos))
@@ -141,9 +169,14 @@ class _NumericRow(QtCore.QObject):
                 return
             v = int(v)
         if v == self.value:
+            self.pending = None
             self.set_error(None)
             return
-        self.proposed.emit(self.name, v)
+        self._typing = True
+        try:
+            self.proposed.emit(self.name, v)
+        finally:
+            self._typing = False
 
 
 class ParamsPanel(QtWidgets.QWidget):
@@ -235,19 +268,36 @@ class ParamsPanel(QtWidgets.QWidget):
             row = self.rows.get(name)
             if row is not None:
                 self.refuse(row, str(e))
+                if row._typing:
+                    row.pending = value
+                    row.edit.setText(_fmt(value, row.integer))
             else:
                 self._show_refusal(str(e))
             return False
         self.message.setText("")
         if name in self.rows:
-            self.rows[name].value = getattr(new, name)
-            self.rows[name].edit.setText(_fmt(getattr(new, name), self.rows[name].integer))
-            self.rows[name].set_error(None)
+            self.rows[name].set_value(getattr(new, name))  # the field and its slider
         if new != self.params:
             self.params = new
             self._sync_preset()
-            self.params_changed.emit(new)
+            self._retry_pending(new, name)
+            self.params_changed.emit(self.params)
         return True
+
+    def _retry_pending(self, params, changed: str) -> None:
+        """Fields refused as inconsistent that the change made valid are applied now
+        (and lose their red); the others stay refused."""
+        for name, row in self.rows.items():
+            if name == changed or row.pending is None:
+                continue
+            try:
+                new = self.params.replace(**{name: row.pending})
+            except sc.ParameterError as e:
+                row.set_error(str(e))
+                continue
+            self.params = new
+            row.set_value(getattr(new, name))
+        self._sync_preset()
 
     def refuse(self, row: _NumericRow, msg: str) -> None:
         """Refuse a typed/dragged value: mark the field, put the slider back."""
