@@ -245,12 +245,14 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
 
 
     def _on_run_started(self, run_id):
+        """A new network: nothing of the old one stays on screen, even while paused."""
         self._drawn = None
         self._topology = None
         self.chart.clear()
         self.banner.setVisible(False)
-        self.scene.clear_selection()
+        self.scene.clear_network()
         self.inspector.show_unit(None, -1)
+        self._clear_numbers()
         self._update_state_label()
 
     # ================================================================== frames

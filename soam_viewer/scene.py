@@ -297,6 +297,13 @@ class SceneView(QtWidgets.QWidget):
             self._topo[layer] = cells
         self._meshes[layer].Modified()
 
+    def clear_network(self) -> None:
+        """Show no network (a new run before its first frame); the input stays."""
+        self.frame = None
+        self.clear_selection()
+        self._clear_network()
+        self.render()
+
     def _clear_network(self) -> None:
         self._set_points(np.zeros((0, 3), np.float32))
         for layer, k in (("units", 1), ("edges", 2), ("faces", 3)):

@@ -110,3 +110,17 @@ class StatusMixin:
             F["homeomorphic"].setText({True: "yes", False: "NO", None: "n/a"}[h])
         else:
             F["homeomorphic"].setText("–")
+
+    def _clear_numbers(self) -> None:
+        """The Summary's and status bar's run numbers for a network with no signal yet."""
+        F, S = self.summary_fields, self.status_fields
+        for k in ("signals", "units"):
+            F[k].setText("0")
+        F["edges"].setText("0 / 0")
+        for k in ("rate", "stable", "euler", "orientable", "genus", "homeomorphic"):
+            F[k].setText("–")
+        F["converged"].setText("not yet")
+        S["signals"].setText("signals 0")
+        S["units"].setText("units 0")
+        for k in ("rate", "stable", "topology"):
+            S[k].setText("")
