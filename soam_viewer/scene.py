@@ -21,13 +21,12 @@ from vtkmodules.vtkCommonCore import vtkPoints
 from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkMapper, vtkPointPicker
 
-from soam_core import UnitState
 from soam_core.export import ExportError
 
 from . import _polydata as P
+from .legend import StateLegend
 from .style import (BACKGROUND, BACKGROUND_TOP, EDGE_COLOUR, FACE_COLOUR, HIGHLIGHT_COLOUR,
-                    INPUT_COLOUR, STATE_LABELS, ViewSettings, state_colours_float,
-                    state_colours_hex)
+                    INPUT_COLOUR, ViewSettings, state_colours_hex)
 
 __all__ = ["SceneView"]
 
@@ -181,16 +180,21 @@ class SceneView(QtWidgets.QWidget):
 
     def set_legend_visible(self, on: bool) -> None:
         self.settings.show_legend = on
-        if on and self._legend is None:
-            cols = state_colours_float()
-            labels = [[STATE_LABELS[st], cols[int(st)]] for st in UnitState]
-            self._legend = self.plotter.add_legend(labels, bcolor=(0.62, 0.62, 0.65),
-                                                   face="circle", size=(0.15, 0.22),
-                                                   loc="upper right", background_opacity=0.9)
-        elif not on and self._legend is not None:
-            self.plotter.remove_legend()
-            self._legend = None
+        if self._legend is None:
+            self._legend = StateLegend(self.plotter.renderer)
+            self._place_legend(force=True)
+            # every render (ours, a resize's, the interactor's) first checks the size
+            self.plotter.renderer.AddObserver("StartEvent", lambda *a: self._place_legend())
+        self._legend.set_visible(on)
         self.render()
+
+    def _place_legend(self, force: bool = False) -> None:
+        """Keep the legend in the top right corner at its pixel size (on resize)."""
+        if self._legend is None:
+            return
+        size = tuple(self.plotter.render_window.GetSize())
+        if force or size != self._legend.size:
+            self._legend.place(*size)
 
     # ------------------------------------------------------------------ input
     def set_source(self, source, projection: str | None = None) -> None:

@@ -1,7 +1,14 @@
 """Colours and view settings.  The core never knows about colours.
 
-State colours are the lab GUI's ([JS] ``SOAMStateColorCodes``), which match the
-paper's Fig. 7 and Fig. 11 (spec §5.4).
+State colours keep the hues of the paper's Fig. 7 and Fig. 11 (spec §5.4; the
+core's ``STATE_RGB`` is the lab GUI's exact palette) but spread their lightness
+so that all eight stay apart, also for colour-blind viewers: Fig. 7's disk red
+#ff0000 and patch dark red #bf0000 are 24 ΔE apart (CIE76) and collapse on
+shaded spheres; under a deuteranopia simulation the closest pair of the original
+palette is 9 ΔE apart.  This palette keeps every pair at least 20 ΔE apart in
+normal vision and under the Machado et al. (2009) protanopia, deuteranopia and
+tritanopia simulations (``tests/viewer/test_colours.py``), and every colour
+away from the 3D view's dark background and the chart's white.
 """
 
 from __future__ import annotations
@@ -11,8 +18,20 @@ from dataclasses import dataclass
 from soam_core import UnitState
 from soam_core.states import STATE_RGB as _CORE_STATE_RGB
 
-#: UnitState -> (r, g, b) in 0..255 (the core's palette, spec §5.4).
-STATE_RGB = _CORE_STATE_RGB
+#: The paper's palette (Fig. 7), as the core has it.
+FIG7_RGB = _CORE_STATE_RGB
+
+#: UnitState -> (r, g, b) in 0..255: Fig. 7's hues, told apart by lightness too.
+STATE_RGB: dict[UnitState, tuple[int, int, int]] = {
+    UnitState.ACTIVE: (0, 225, 191),       # cyan (light)
+    UnitState.HABITUATED: (46, 165, 64),   # green (middle)
+    UnitState.CONNECTED: (235, 239, 61),   # yellow (lightest)
+    UnitState.HALF_DISK: (252, 19, 255),   # magenta (bright)
+    UnitState.DISK: (236, 38, 23),         # red (bright)
+    UnitState.BOUNDARY: (110, 35, 124),    # purple (dark)
+    UnitState.PATCH: (115, 29, 14),        # dark red (dark)
+    UnitState.SINGULAR: (32, 3, 200),      # blue
+}
 
 #: Human labels, in state order.
 STATE_LABELS: dict[UnitState, str] = {
@@ -43,6 +62,9 @@ EDGE_COLOUR = "#101010"
 INPUT_COLOUR = "#9aa4b8"
 HIGHLIGHT_COLOUR = "#ffa500"
 TOTAL_COLOUR = "#202020"
+#: the 3D legend: white labels on a dark panel (0..1 floats)
+LEGEND_BACKGROUND = (0.09, 0.09, 0.11)
+LEGEND_TEXT = (1.0, 1.0, 1.0)
 
 
 @dataclass
