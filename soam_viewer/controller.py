@@ -15,6 +15,7 @@ reset, and forwards the worker's signals.
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
 import traceback
@@ -100,6 +101,7 @@ class RunWorker(QtCore.QThread):
         self._latest: Frame | None = None
         self._taken = True
         self._samples: list[tuple[int, np.ndarray]] = []
+        self._last_sample = -1  # signals of the newest chart sample
         self._serial = 0
         self.result: RunResult | None = None
         self.error: str | None = None
@@ -185,12 +187,30 @@ class RunWorker(QtCore.QThread):
         return bool(self._taken or self._quit or not self._playing or self._steps
                     or self._pending is not None or self._want_details)
 
+    def _ready_and_sample(self, model) -> bool:
+        """Flat out, the stream asks this between batches (in this thread): the chart
+        gets the counts of those batches too, not only of the snapshots the GUI drew
+        (about one a second), so its curves keep a fine resolution."""
+        try:
+            n = int(model.n_signals_)
+        except sc.NotFittedError:
+            n = 0
+        if n > self._last_sample:
+            self._add_sample(n, np.array(model.counts_))
+        return self._ready()
+
+    def _add_sample(self, signals: int, counts) -> None:
+        with self._lock:
+            if signals > self._last_sample:
+                self._samples.append((signals, counts))
+                self._last_sample = signals
+
     def _publish(self, frame: Frame, sample: bool = True) -> None:
         with self._lock:
             self._latest = frame
             self._taken = False
-            if sample:
-                self._samples.append((frame.snapshot.signals, frame.snapshot.counts))
+        if sample:
+            self._add_sample(frame.snapshot.signals, frame.snapshot.counts)
 
     # ------------------------------------------------------------ thread body
     def run(self) -> None:  # noqa: C901 - one loop, commented
@@ -273,10 +293,15 @@ class RunWorker(QtCore.QThread):
                     send_params = None
                 # flat out: a snapshot only once the GUI took the previous one
                 gen = run_stream(model, self.source, seed=rng, batch=batch,
-                                 min_interval_s=(1 / 30 if flat_out else 0.0),
+                                 # flat out, ready() asks after every batch (and
+                                 # samples it for the chart); a snapshot is taken only
+                                 # once the GUI took the previous one, which bounds
+                                 # their cost by the GUI's (capped) frame rate
+                                 min_interval_s=0.0,
                                  max_signals=budget, stop_on_convergence=stop_conv,
-                                 max_overhead=0.05,
-                                 ready=self._ready if flat_out else None)
+                                 max_overhead=0.0 if flat_out else 0.05,
+                                 ready=(functools.partial(self._ready_and_sample, model)
+                                        if flat_out else None))
                 gen_key, gen_started = key, False
             t0 = time.perf_counter()
             try:

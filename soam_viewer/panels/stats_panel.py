@@ -18,7 +18,31 @@ from soam_core import UnitState
 from ..export import history_csv, write_qimage
 from ..style import STATE_LABELS, STATE_RGB, TOTAL_COLOUR
 
-__all__ = ["StatsPanel"]
+__all__ = ["StatsPanel", "SignalsAxis", "format_count"]
+
+
+def format_count(v: float) -> str:
+    """Axis labels in the "1.2 M" style: 0, 500, 20 k, 1.2 M, 3 G."""
+    a = abs(v)
+    for div, unit in ((1e9, " G"), (1e6, " M"), (1e3, " k")):
+        if a >= div:
+            x = v / div
+            txt = f"{x:.1f}".rstrip("0").rstrip(".") if abs(x) < 10 else f"{x:.0f}"
+            return txt + unit
+    return f"{v:.0f}"
+
+
+class SignalsAxis(pg.AxisItem):
+    """An axis labelled 0, 500 k, 1.2 M ... instead of pyqtgraph's 1e+06 notation."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self.enableAutoSIPrefix(False)
+
+    def tickStrings(self, values, scale, spacing):  # noqa: N802 - pyqtgraph API
+        if self.logMode:
+            return [format_count(10 ** v) for v in values]
+        return [format_count(v * scale) for v in values]
 
 
 class StatsPanel(QtWidgets.QWidget):
@@ -29,24 +53,46 @@ class StatsPanel(QtWidgets.QWidget):
         self.counts = np.zeros((0, 8), dtype=np.int64)
         lay = QtWidgets.QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)
+        lay.setSpacing(2)
         pg.setConfigOptions(antialias=False, background="w", foreground="k")
-        self.plot = pg.PlotWidget()
+        # the legend is a strip above the plot, so it never covers the curves
+        self.legend = QtWidgets.QWidget()
+        self.legend.setObjectName("chart_legend")
+        grid = QtWidgets.QGridLayout(self.legend)
+        grid.setContentsMargins(4, 0, 4, 0)
+        grid.setHorizontalSpacing(10)
+        grid.setVerticalSpacing(0)
+        entries = [("#%02x%02x%02x" % STATE_RGB[st], STATE_LABELS[st], "■") for st in UnitState]
+        entries.append((TOTAL_COLOUR, "total", "┅"))
+        for k, (col, label, mark) in enumerate(entries):
+            lab = QtWidgets.QLabel(f'<span style="color:{col}; font-size:13px">{mark}</span> '
+                                   f'{label}')
+            lab.setObjectName(f"chart_legend_{k}")
+            grid.addWidget(lab, k // 5, k % 5)
+        self.log_box = QtWidgets.QCheckBox("log")
+        self.log_box.setObjectName("chart_log")
+        self.log_box.setToolTip("Logarithmic unit counts (small states stay visible)")
+        self.log_box.toggled.connect(self.set_log)
+        grid.addWidget(self.log_box, 1, 5)
+        grid.setColumnStretch(6, 1)
+        lay.addWidget(self.legend)
+        self.plot = pg.PlotWidget(axisItems={"bottom": SignalsAxis("bottom")})
         self.plot.setObjectName("state_chart")
         self.plot.setLabel("bottom", "signals")
         self.plot.setLabel("left", "units")
         self.plot.showGrid(x=True, y=True, alpha=0.25)
         self.plot.setMouseEnabled(x=False, y=False)
         self.plot.hideButtons()
-        legend = self.plot.addLegend(offset=(-4, 4), labelTextSize="8pt", colCount=3)
-        legend.setBrush(pg.mkBrush(255, 255, 255, 200))
         self.curves = {}
         for st in UnitState:
             pen = pg.mkPen(STATE_RGB[st], width=2)
-            self.curves[int(st)] = self.plot.plot([], [], pen=pen, name=STATE_LABELS[st])
+            self.curves[int(st)] = self.plot.plot([], [], pen=pen, name=STATE_LABELS[st],
+                                                  connect="finite")
         self.total = self.plot.plot([], [], pen=pg.mkPen(TOTAL_COLOUR, width=2,
                                                           style=QtCore.Qt.DashLine),
-                                    name="total")
-        lay.addWidget(self.plot)
+                                    name="total", connect="finite")
+        lay.addWidget(self.plot, 1)
+        self.log = False
         self._dirty = False
 
     def clear(self) -> None:
@@ -72,18 +118,35 @@ class StatsPanel(QtWidgets.QWidget):
             self.counts = self.counts[idx]
         self._dirty = True
 
+    def set_log(self, on: bool) -> None:
+        """Logarithmic (counts of 0 are left out) or linear unit counts."""
+        self.log = bool(on)
+        if self.log_box.isChecked() != self.log:
+            self.log_box.setChecked(self.log)
+        self.plot.setLogMode(x=False, y=self.log)
+        self._dirty = True
+        self.refresh()
+
+    def _y(self, v: np.ndarray) -> np.ndarray:
+        v = v.astype(np.float64)
+        if self.log:
+            v[v <= 0] = np.nan  # log of 0: a gap, not -inf
+        return v
+
     def refresh(self) -> None:
         if not self._dirty:
             return
         self._dirty = False
         x = self.signals.astype(np.float64)
         for k, curve in self.curves.items():
-            curve.setData(x, self.counts[:, k].astype(np.float64) if len(x) else [])
+            curve.setData(x, self._y(self.counts[:, k]) if len(x) else [])
         tot = self.counts.sum(axis=1).astype(np.float64) if len(x) else np.zeros(0)
-        self.total.setData(x, tot if len(x) else [])
-        # head room above the curves for the legend
-        top = float(tot.max()) if len(tot) else 10.0
-        self.plot.setYRange(0, max(10.0, 1.45 * top), padding=0)
+        self.total.setData(x, self._y(tot) if len(x) else [])
+        top = max(10.0, 1.05 * float(tot.max()) if len(tot) else 10.0)
+        if self.log:
+            self.plot.setYRange(0, np.log10(top), padding=0)
+        else:
+            self.plot.setYRange(0, top, padding=0)
         if len(x):
             self.plot.setXRange(0, max(1.0, float(x[-1])), padding=0.02)
 
