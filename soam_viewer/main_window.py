@@ -32,6 +32,7 @@ from .panels.inspector import InspectorPanel
 from .panels.params_panel import ParamsPanel
 from .panels.stats_panel import StatsPanel
 from .recording import ExportsMixin
+from .replay import TimelineMixin
 from .scene import SceneView, accept_local_file_drag, take_dropped_file
 from .status import StatusMixin
 from .style import ViewSettings
@@ -41,7 +42,7 @@ __all__ = ["MainWindow", "SHORTCUTS"]
 
 
 class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixin,
-                 QtWidgets.QMainWindow):
+                 TimelineMixin, QtWidgets.QMainWindow):
     """SOAM Explorer.  ``MainWindow(input_spec)`` opens ready to play."""
 
     def __init__(self, input_spec: str | None = None, *, params: sc.SOAMParams | None = None,
@@ -83,6 +84,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         v.setSpacing(0)
         v.addWidget(self.banner)
         v.addWidget(self.scene, 1)
+        self._timeline_layout = v
         self.setCentralWidget(central)
 
         # ---- docks
@@ -113,6 +115,8 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self.resizeDocks([self.params_dock], [340], QtCore.Qt.Horizontal)
         self.resizeDocks([self.chart_dock, self.info_dock], [540, 400], QtCore.Qt.Horizontal)
         self.resizeDocks([self.chart_dock], [270], QtCore.Qt.Vertical)
+
+        self._timeline_layout.addWidget(self._build_timeline())
 
         # ---- actions, toolbar, menus, status bar
         self._build_actions()
@@ -249,6 +253,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self._drawn = None
         self._topology = None
         self.chart.clear()
+        self._clear_timeline()
         self.banner.setVisible(False)
         self.scene.clear_network()
         self.inspector.show_unit(None, -1)
@@ -284,6 +289,11 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         # the chart is redrawn ~7 times a second; flat out, only with a drawn frame
         # (or at least every 2 s), since its redraw counts in the GUI's CPU share
         chart_due = now - self._last_chart > (2.0 if flat_out else 0.15)
+        if self.scrubbing:  # a keyframe is shown: the live frames wait
+            if chart_due:
+                self.chart.refresh()
+                self._last_chart = now
+            return
         f = c.take_latest() if self._may_draw(now) else None
         if f is None or f is self._drawn or self._closing or self.scene.projection is None:
             if chart_due:
@@ -305,6 +315,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
             self.chart.refresh()
             self._last_chart = now
         self._update_numbers(f)
+        self._record_keyframe(f)
         if self.recorder is not None:
             self.status_fields["rec"].setText(f"● REC {self.recorder.frames} frames")
         if self.scene.selected >= 0:

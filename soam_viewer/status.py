@@ -24,6 +24,9 @@ class StatusMixin:
             self.status_fields[key] = lab
 
     def _on_playing_changed(self, playing: bool):
+        if playing:
+            self.go_live()
+        self._sync_timeline()
         a = self.actions_["play"]
         a.setText("Pause" if playing else "Play")
         a.setIcon(self.style().standardIcon(QtWidgets.QStyle.SP_MediaPause if playing
@@ -100,7 +103,8 @@ class StatusMixin:
             F["genus"].setText(g)
             S["topology"].setText(f"χ {t.euler}, {'orientable' if t.orientable else 'non-or.'}"
                                   f", genus {g}")
-        res = self.controller.result
+        # a keyframe shows what was known then; the live network, the run's result
+        res = f.result if self.scrubbing else self.controller.result
         F["converged"].setText(
             "yes" if (res is not None and res.converged) else
             ("no (budget spent)" if res is not None else

@@ -96,3 +96,7 @@ class ViewSettings:
     flat_out_fps: float = 20.0
     multi_samples: int = 0  # MSAA; 0 for software GL / CI, 4-8 on a real GPU
     chart_max_samples: int = 2000
+    #: the timeline keeps the last this many drawn frames ...
+    timeline_recent: int = 300
+    #: ... plus an even sample of the whole run of at most this many
+    timeline_sparse: int = 200

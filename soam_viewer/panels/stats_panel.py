@@ -46,6 +46,9 @@ class SignalsAxis(pg.AxisItem):
 
 
 class StatsPanel(QtWidgets.QWidget):
+    #: a click on the plot: the signals under the mouse
+    clicked = QtCore.Signal(float)
+
     def __init__(self, max_samples: int = 2000, parent=None):
         super().__init__(parent)
         self.max_samples = int(max_samples)
@@ -93,6 +96,13 @@ class StatsPanel(QtWidgets.QWidget):
                                     name="total", connect="finite")
         lay.addWidget(self.plot, 1)
         self.log = False
+        # the timeline's cursor: the keyframe shown
+        self.cursor = pg.InfiniteLine(angle=90, movable=False,
+                                      pen=pg.mkPen("#ff8c00", width=2))
+        self.cursor.setZValue(20)
+        self.cursor.setVisible(False)
+        self.plot.addItem(self.cursor, ignoreBounds=True)
+        self.plot.scene().sigMouseClicked.connect(self._on_scene_clicked)
         self._dirty = False
 
     def clear(self) -> None:
@@ -149,6 +159,21 @@ class StatsPanel(QtWidgets.QWidget):
             self.plot.setYRange(0, top, padding=0)
         if len(x):
             self.plot.setXRange(0, max(1.0, float(x[-1])), padding=0.02)
+
+    def set_cursor(self, signals: float | None) -> None:
+        """Show the cursor at ``signals`` (None hides it)."""
+        if signals is None:
+            self.cursor.setVisible(False)
+            return
+        self.cursor.setValue(float(signals))
+        self.cursor.setVisible(True)
+
+    def _on_scene_clicked(self, ev) -> None:
+        vb = self.plot.plotItem.vb
+        pos = ev.scenePos()
+        if ev.button() != QtCore.Qt.LeftButton or not vb.sceneBoundingRect().contains(pos):
+            return
+        self.clicked.emit(float(vb.mapSceneToView(pos).x()))
 
     def history(self):
         return list(zip(self.signals.tolist(), self.counts.tolist()))
