@@ -2,11 +2,40 @@
 
 from __future__ import annotations
 
+import re
+
 from qtpy import QtWidgets
+
+import soam_core as sc
 
 from .controller import Frame
 
 __all__ = ["StatusMixin"]
+
+
+def remedy_action(remedy: str | None):
+    """The setting a diagnosis' remedy names, as (button text, kind, value):
+    ``--set name=value`` -> ("Apply name = value", "set", (name, value)),
+    ``--sampling surface`` -> ("Sample on the surface", "sampling", "surface");
+    None when the remedy names no setting."""
+    if not remedy:
+        return None
+    m = re.search(r"--set\s+(\w+)=([-+\w.]+)", remedy)
+    if m:
+        name, raw = m.group(1), m.group(2)
+        try:
+            value = int(raw)
+        except ValueError:
+            try:
+                value = float(raw)
+            except ValueError:
+                value = raw
+        return f"Apply {name} = {raw}", "set", (name, value)
+    m = re.search(r"--sampling\s+(\w+)", remedy)
+    if m:
+        return ("Sample on the surface" if m.group(1) == "surface"
+                else f"Sampling: {m.group(1)}"), "sampling", m.group(1)
+    return None
 
 
 class StatusMixin:
@@ -67,15 +96,47 @@ class StatusMixin:
                 txt, bg = (f"✔ Converged after {r['signals']:,} signals, {r['units']} units: "
                            f"{topo} (the input's own topology is unknown)."), "#1e7b34"
         else:
-            why = (r.get("diagnosis") or {}).get("explanation", "")
+            d = r.get("diagnosis") or {}
+            why = d.get("explanation", "")
             txt, bg = (f"Stopped after {r['signals']:,} signals without converging"
-                       + (f": {why}" if why else ".")), "#7a2020"
+                       + (f": {why}." if why else ".")), "#7a2020"
+            if d.get("remedy"):
+                txt += f" What to try: {d['remedy']}."
+        self._remedy = remedy_action((r.get("diagnosis") or {}).get("remedy"))
+        if self._remedy is not None and not r["converged"]:
+            self.remedy_button.setText(self._remedy[0])
+            self.remedy_button.setToolTip("Apply this and start a new run")
+            self.remedy_button.setVisible(True)
+        else:
+            self.remedy_button.setVisible(False)
         self.banner.setText(txt)
         self.banner.setStyleSheet(f"QLabel#banner {{ background: {bg}; color: white; "
                                   "font-weight: bold; padding: 6px; }")
         self.banner.setVisible(True)
         self.statusBar().showMessage(result.verdict(), 10000)
         self._update_state_label()
+
+    def _on_remedy_clicked(self, checked=False):
+        """Apply the failed run's remedy and start again."""
+        act = getattr(self, "_remedy", None)
+        if act is None:
+            return
+        _, kind, value = act
+        self.remedy_button.setVisible(False)
+        c = self.controller
+        if kind == "sampling":
+            self.open_input(c.spec, dim=c.params.dim, sampling=value)
+            return
+        name, v = value
+        try:
+            p = c.params.replace(**{name: v})
+        except sc.ParameterError as e:
+            self.show_error("Cannot apply the remedy", str(e))
+            return
+        self.params_panel.set_params(p, emit=False)
+        c.set_params(p)
+        c.reset(autoplay=True)
+        self.statusBar().showMessage(f"Applied {name} = {v}; new run", 6000)
 
     def _on_run_failed(self, msg, tb):
         self.show_error("The run stopped", msg, tb)
