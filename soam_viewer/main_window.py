@@ -37,6 +37,7 @@ from .scene import SceneView, accept_local_file_drag, take_dropped_file
 from .status import StatusMixin
 from .style import ViewSettings
 from .tabs import TabsMixin
+from .wheel import WheelGuard, guard_wheel
 
 __all__ = ["MainWindow", "SHORTCUTS"]
 
@@ -113,7 +114,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
             sa.setWidget(widget)
             sa.setWidgetResizable(True)
             sa.setFrameShape(QtWidgets.QFrame.NoFrame)
-            sa.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
+            sa.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAsNeeded)
             tabs.addTab(sa, label)
         self.side_tabs = tabs
         self.chart = StatsPanel(self.settings.chart_max_samples)
@@ -133,6 +134,10 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self._build_toolbar()
         self._build_menus()
         self._build_status()
+
+        # the wheel changes values only on focused controls (it scrolls the panels)
+        self._wheel_guard = WheelGuard(self)
+        guard_wheel(self, self._wheel_guard)
 
         # ---- wiring
         c.source_loaded.connect(self._on_source_loaded)

@@ -52,6 +52,8 @@ class TabsMixin:
     def _build_display(self):
         w = QtWidgets.QWidget()
         form = QtWidgets.QFormLayout(w)
+        form.setRowWrapPolicy(QtWidgets.QFormLayout.WrapLongRows)
+        form.setFieldGrowthPolicy(QtWidgets.QFormLayout.AllNonFixedFieldsGrow)
         s = self.settings
         self.layer_boxes = {}
         for key, label in (("units", "Units (state colours)"), ("edges", "Edges"),
@@ -98,13 +100,15 @@ class TabsMixin:
         self.projection_box.activated.connect(
             lambda i: self.scene.set_projection(self.projection_box.itemText(i)))
         form.addRow("Projection to 3D", self.projection_box)
-        cam = QtWidgets.QHBoxLayout()
+        cam = QtWidgets.QGridLayout()  # two rows: fits a narrow tab
+        cam.setSpacing(2)
         for label, name in (("Reset", None), ("+X", "+x"), ("−X", "-x"), ("+Y", "+y"),
                             ("+Z", "+z"), ("Iso", "iso")):
             b = QtWidgets.QPushButton(label)
             b.setFocusPolicy(QtCore.Qt.NoFocus)
             b.clicked.connect(self.scene.reset_camera if name is None
                               else functools.partial(self.scene.view, name))
-            cam.addWidget(b)
+            k = cam.count()
+            cam.addWidget(b, k // 3, k % 3)
         form.addRow("Camera", cam)
         return w
