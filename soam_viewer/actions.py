@@ -86,7 +86,8 @@ class ActionsMixin:
         A["toggle_input"].setChecked(self.settings.show_input)
         self.layer_boxes["faces"].toggled.connect(A["toggle_faces"].setChecked)
         self.layer_boxes["input"].toggled.connect(A["toggle_input"].setChecked)
-        A["help"] = self._action("Shortcuts…", self.show_help, S["help"])
+        A["help"] = self._action("Help…", self.show_help, S["help"],
+                                 "The eight states, the parameters and the keys (F1)")
 
     def _build_toolbar(self):
         tb = self.addToolBar("Run")
@@ -110,6 +111,7 @@ class ActionsMixin:
         tb.addSeparator()
         tb.addWidget(QtWidgets.QLabel(" Seed "))
         self.seed_box = QtWidgets.QSpinBox()
+        self.seed_box.setMaximumWidth(96)
         self.seed_box.setObjectName("seed_box")
         self.seed_box.setRange(0, 2**31 - 1)
         self.seed_box.setValue(self.controller.seed)
@@ -137,6 +139,7 @@ class ActionsMixin:
         tb.addWidget(self.speed_box)
         tb.addWidget(QtWidgets.QLabel("  Budget "))
         self.budget_box = QtWidgets.QSpinBox()
+        self.budget_box.setMaximumWidth(112)
         self.budget_box.setObjectName("budget_box")
         self.budget_box.setRange(0, 2_000_000_000)
         self.budget_box.setSingleStep(100_000)
@@ -171,6 +174,7 @@ class ActionsMixin:
         shot = QtWidgets.QToolButton()
         shot.setDefaultAction(self.actions_["screenshot"])
         shot.setText("Screenshot")
+        self.actions_["record"].setIconText("Record")
         tb.addWidget(shot)
         for w in tb.findChildren(QtWidgets.QToolButton):
             w.setFocusPolicy(QtCore.Qt.NoFocus)

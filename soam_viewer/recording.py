@@ -20,6 +20,11 @@ __all__ = ["ExportsMixin"]
 class ExportsMixin:
     """Files written from the window; each action's errors show a dialog."""
 
+    def _set_record_label(self, recording: bool) -> None:
+        a = self.actions_["record"]
+        a.setText("Stop recording" if recording else "Record movie…")
+        a.setIconText("■ Stop rec." if recording else "Record")  # the toolbar's short label
+
     def save_screenshot(self, path, whole: bool = False) -> Path:
         """Write a PNG of the 3D view (or of the whole window)."""
         if whole:
@@ -49,7 +54,7 @@ class ExportsMixin:
         rec.start(self.scene.plotter)
         self.recorder = rec
         self.scene.recorder = rec
-        self.actions_["record"].setText("Stop recording")
+        self._set_record_label(True)
         self.status_fields["rec"].setText("● REC 0 frames")
         self.status_fields["rec"].setStyleSheet("color: #c00000; font-weight: bold;")
         return rec
@@ -57,7 +62,7 @@ class ExportsMixin:
     def stop_recording(self):
         rec, self.recorder = self.recorder, None
         self.scene.recorder = None
-        self.actions_["record"].setText("Record movie…")
+        self._set_record_label(False)
         self.status_fields["rec"].setText("")
         if rec is None:
             return None
@@ -71,7 +76,7 @@ class ExportsMixin:
         saved if they could be), so the toolbar and status bar say so too."""
         rec, self.recorder = self.recorder, None
         self.scene.recorder = None
-        self.actions_["record"].setText("Record movie…")
+        self._set_record_label(False)
         self.status_fields["rec"].setText("")
         if rec is not None:
             rec.abort()  # closes nothing twice: the recorder finished itself
