@@ -50,6 +50,14 @@ class DialogsMixin:
         if details:
             box.setDetailedText(details)
         box.setAttribute(QtCore.Qt.WA_DeleteOnClose)
+        # wide enough for its title (the window manager elided "Cannot …he input")
+        fm = box.fontMetrics()
+        need = max(420, fm.horizontalAdvance(title) * 2 + 160)
+        grid = box.layout()
+        if isinstance(grid, QtWidgets.QGridLayout):
+            grid.addItem(QtWidgets.QSpacerItem(need, 0, QtWidgets.QSizePolicy.Minimum,
+                                               QtWidgets.QSizePolicy.Expanding),
+                         grid.rowCount(), 0, 1, grid.columnCount())
         box.open()
         self.error_box = box
 

@@ -179,10 +179,22 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self.controller.load(spec, dim=dim, sampling=sampling or "vertices", autoplay=autoplay)
 
     def _on_loading_changed(self, loading: bool) -> None:
+        """While an input loads (meshes take seconds), say so with a busy bar and
+        disable what would act on the old network or on nothing yet."""
         if loading:
             QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.BusyCursor)
         else:
             QtWidgets.QApplication.restoreOverrideCursor()
+        self.loading_bar.setVisible(loading)
+        for k in ("play", "step", "reset", "record", "save_network", "save_report"):
+            self.actions_[k].setEnabled(not loading)
+        for wdg in (self.params_panel, self.dim_box, self.sampling_box, self.seed_box,
+                    self.timeline):
+            wdg.setEnabled(not loading)
+        if not loading:  # the sampling box is enabled for meshes only (source_loaded)
+            src = self.controller.source
+            self.sampling_box.setEnabled(bool(src is not None and src.faces is not None
+                                              and src.ambient_dim == 3))
 
     def _on_source_loaded(self, src) -> None:
         c = self.controller

@@ -44,11 +44,20 @@ class StatusMixin:
     def _build_status(self):
         sb = self.statusBar()
         self.status_fields = {}
+        self.loading_bar = QtWidgets.QProgressBar()
+        self.loading_bar.setObjectName("loading_bar")
+        self.loading_bar.setRange(0, 0)  # busy: a mesh's preparation has no steps to count
+        self.loading_bar.setMaximumWidth(160)
+        self.loading_bar.setMaximumHeight(14)
+        self.loading_bar.setVisible(False)
+        sb.addPermanentWidget(self.loading_bar)
         for key, width in (("state", 150), ("signals", 130), ("units", 90), ("rate", 130),
                            ("stable", 100), ("topology", 230), ("rec", 110)):
             lab = QtWidgets.QLabel("")
             lab.setObjectName(f"status_{key}")
             lab.setMinimumWidth(width)
+            # a gap and a rule before each field, so a long message never runs into it
+            lab.setStyleSheet("QLabel { padding-left: 8px; border-left: 1px solid #b0b0b0; }")
             sb.addPermanentWidget(lab)
             self.status_fields[key] = lab
 
