@@ -205,6 +205,9 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self.projection_box.addItems(modes)
         self.projection_box.setEnabled(len(modes) > 1)
         self.scene.set_source(src, modes[0])
+        up = self.auto_up_axis()
+        if up != self.scene.up_axis or up == "y":
+            self.scene.set_up_axis(up)
         self.dim_box.setCurrentIndex(self.dim_box.findData(c.params.dim))
         self.dim_box.model().item(1).setEnabled(src.ambient_dim > 2)
         is_mesh = src.faces is not None and src.ambient_dim == 3

@@ -111,6 +111,7 @@ class SceneView(QtWidgets.QWidget):
         self.plotter.remove_all_lights()
         self.plotter.add_light(pv.Light(light_type="headlight"))
         self.recorder = None  # export.MovieRecorder while recording
+        self.up_axis = "z"
         self.projection: P.Projection | None = None
         self.source = None
         self.frame = None  # the drawn Frame
@@ -392,21 +393,35 @@ class SceneView(QtWidgets.QWidget):
             self.plotter.reset_camera(render=False)
         self.render()
 
+    def set_up_axis(self, axis: str) -> None:
+        """"z" or "y": which axis points up on screen; shows the isometric view."""
+        if axis not in ("y", "z"):
+            raise ValueError(f"unknown up axis {axis!r}")
+        self.up_axis = axis
+        self.view("iso")
+
     def view(self, name: str) -> None:
-        """Standard views: +x -x +y -y +z -z iso."""
+        """Standard views: +x -x +y -y +z -z iso, with ``up_axis`` up where it can be."""
         pl = self.plotter
         neg = name.startswith("-")
         axis = name.lstrip("+-")
-        if axis == "iso":
-            pl.view_isometric(render=False)
-        elif axis == "x":
-            pl.view_yz(negative=neg, render=False)
-        elif axis == "y":
-            pl.view_xz(negative=neg, render=False)
-        elif axis == "z":
-            pl.view_xy(negative=neg, render=False)
-        else:
+        if axis not in ("iso", "x", "y", "z"):
             raise ValueError(f"unknown view {name!r}")
+        if self.up_axis == "z":
+            if axis == "iso":
+                pl.view_isometric(render=False)
+            elif axis == "x":
+                pl.view_yz(negative=neg, render=False)
+            elif axis == "y":
+                pl.view_xz(negative=neg, render=False)
+            else:
+                pl.view_xy(negative=neg, render=False)
+        else:  # Y up (most mesh files): looking along Y, Z points up instead
+            vec = {"iso": (1, 1, 1), "x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}[axis]
+            if neg:
+                vec = tuple(-c for c in vec)
+            up = (0, 0, -1) if axis == "y" else (0, 1, 0)
+            pl.view_vector(vec, viewup=up, render=False)
         self.reset_camera()
 
     # ------------------------------------------------------------------ picking

@@ -12,6 +12,17 @@ __all__ = ["TabsMixin"]
 class TabsMixin:
     """Builds the Summary grid and the Display form."""
 
+    def auto_up_axis(self) -> str:
+        """The up axis the box asks for; "auto": Y for mesh files, else Z."""
+        want = self.up_box.currentData()
+        if want != "auto":
+            return want
+        src = self.controller.source
+        spec = str(self.controller.spec or "")
+        is_file_mesh = (src is not None and src.faces is not None and src.ambient_dim == 3
+                        and "." in spec.rsplit("/", 1)[-1])
+        return "y" if is_file_mesh else "z"
+
     def _build_summary(self):
         w = QtWidgets.QWidget()
         grid = QtWidgets.QGridLayout(w)
@@ -111,4 +122,13 @@ class TabsMixin:
             k = cam.count()
             cam.addWidget(b, k // 3, k % 3)
         form.addRow("Camera", cam)
+        self.up_box = QtWidgets.QComboBox()
+        self.up_box.setObjectName("up_box")
+        self.up_box.addItem("auto (Y for mesh files)", "auto")
+        self.up_box.addItem("Z up", "z")
+        self.up_box.addItem("Y up", "y")
+        self.up_box.setToolTip("Which axis points up on screen. Mesh files (PLY, OBJ, ...) "
+                               "are usually Y-up, built-in shapes and point clouds Z-up")
+        self.up_box.activated.connect(lambda i: self.scene.set_up_axis(self.auto_up_axis()))
+        form.addRow("Up axis", self.up_box)
         return w
