@@ -167,9 +167,12 @@ class SceneView(QtWidgets.QWidget):
                                            name="link", pickable=False, lighting=False)
         m = P.points_polydata(empty)
         self._meshes["sel"] = m
-        self._actors["sel"] = pl.add_mesh(m, color="white", point_size=2.2 * s.point_size,
+        # the clicked unit: a big ball in the link's orange (white vanished on the light
+        # triangles), drawn over the surface it sits in
+        self._actors["sel"] = pl.add_mesh(m, color=HIGHLIGHT_COLOUR,
+                                          point_size=2.2 * s.point_size,
                                           render_points_as_spheres=True, name="sel",
-                                          pickable=False)
+                                          pickable=False, lighting=False)
         for k in ("units", "edges", "faces"):
             self._meshes[k].SetPoints(self._points)
         self._set_points(empty)
