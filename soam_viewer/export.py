@@ -111,8 +111,7 @@ class MovieRecorder:
 
         try:
             if self.is_gif:
-                self._writer = get_writer(str(self._tmp), mode="I", loop=0, palettesize=256,
-                                          subrectangles=True, duration=1000 / self.fps)
+                self._writer = _GifFrames()  # encoded at close, possibly in a thread
             else:
                 # macro_block_size=2: any even frame size is encoded as is
                 self._writer = get_writer(str(self._tmp), format="FFMPEG", fps=self.fps,
@@ -168,23 +167,77 @@ class MovieRecorder:
                 from None
         self.frames += 1
 
-    def close(self) -> Path | None:
-        """Finish the file; returns its path (None if no frame was written)."""
+    def close(self, background: bool = False) -> Path | None:
+        """Finish the file; returns its path (None if no frame was written).
+
+        With ``background`` a GIF is encoded in a thread (it takes seconds): close
+        returns None at once, :attr:`progress` goes from 0 to 1, and :meth:`poll`
+        tells when it is done (and raises its error, if any)."""
         if self._writer is None:
             return None
         self.active = False
         w, self._writer = self._writer, None
+        if self.frames == 0:
+            try:
+                w.close()
+            except Exception:
+                pass
+            self._discard()
+            return None
+        if background and isinstance(w, _GifFrames):
+            import threading
+
+            self.pending = True
+            self._thread = threading.Thread(target=self._finish_gif, args=(w,),
+                                            name="gif-encoder", daemon=True)
+            self._thread.start()
+            return None
+        if isinstance(w, _GifFrames):
+            self._finish_gif(w)
+            return self.poll()
         try:
             w.close()
         except Exception as e:
             self._discard()
             raise ExportError(f"{self.path}: finishing the movie failed ({e})") from None
-        if self.frames == 0:
-            self._discard()
-            return None
         os.replace(self._tmp, self.path)
         os.chmod(self.path, 0o644)
         return self.path
+
+    #: a GIF is being encoded in the background
+    pending = False
+    #: 0..1 of the GIF encoding
+    progress = 0.0
+    _error = None
+    _thread = None
+
+    def _finish_gif(self, frames: "_GifFrames") -> None:
+        try:
+            frames.encode(self._tmp, self.fps, self._set_progress)
+            os.replace(self._tmp, self.path)
+            os.chmod(self.path, 0o644)
+        except Exception as e:
+            self._discard()
+            self._error = f"{self.path}: finishing the movie failed ({e})"
+        self.progress = 1.0
+        self.pending = False
+
+    def _set_progress(self, x: float) -> None:
+        self.progress = float(x)
+
+    def poll(self) -> Path | None:
+        """After a background close: the path once written (None while encoding);
+        raises ExportError if the encoding failed."""
+        if self.pending:
+            return None
+        if self._error:
+            raise ExportError(self._error)
+        return self.path
+
+    def wait(self, timeout: float | None = None) -> Path | None:
+        if self._thread is not None:
+            self._thread.join(timeout)
+        return self.poll()
 
     def _finish_after_error(self) -> Path | None:
         try:
@@ -208,6 +261,37 @@ class MovieRecorder:
             self._tmp.unlink()
         except OSError:
             pass
+
+
+class _GifFrames:
+    """A GIF's frames, kept until :meth:`encode` (as imageio's GIF writer does too)."""
+
+    def __init__(self):
+        self.frames: list[np.ndarray] = []
+
+    def append_data(self, img: np.ndarray) -> None:
+        self.frames.append(np.ascontiguousarray(img))
+
+    def close(self) -> None:
+        self.frames = []
+
+    def encode(self, path, fps: int, progress=None) -> None:
+        """Palettize each frame (reporting progress), then write the animation."""
+        from PIL import Image
+
+        n = len(self.frames)
+        pal = []
+        for k, f in enumerate(self.frames):
+            pal.append(Image.fromarray(f).quantize(256, method=Image.Quantize.MEDIANCUT,
+                                                   dither=Image.Dither.NONE))
+            if progress is not None:
+                progress(0.9 * (k + 1) / n)
+        self.frames = []
+        with open(path, "wb") as fh:
+            pal[0].save(fh, format="GIF", save_all=True, append_images=pal[1:], loop=0,
+                        duration=max(20, round(1000 / fps)), disposal=1)
+        if progress is not None:
+            progress(1.0)
 
 
 def _even(n) -> int:

@@ -369,6 +369,8 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self.timer.stop()
         try:
             self.stop_recording()
+            for rec in list(self._encoding):  # GIFs still encoding: let them finish
+                rec.wait(120)
         except Exception as e:  # the movie is lost, the app still closes cleanly
             self.errors.append(str(e))
         self.controller.shutdown()

@@ -59,17 +59,52 @@ class ExportsMixin:
         self.status_fields["rec"].setStyleSheet("color: #c00000; font-weight: bold;")
         return rec
 
-    def stop_recording(self):
+    def stop_recording(self, background: bool = False):
+        """Finish the movie and return its path.  With ``background`` a GIF is
+        encoded in a thread (seconds for a long one) while the window stays live:
+        the status bar shows its progress and None is returned."""
         rec, self.recorder = self.recorder, None
         self.scene.recorder = None
         self._set_record_label(False)
         self.status_fields["rec"].setText("")
         if rec is None:
             return None
-        path = rec.close()
+        path = rec.close(background=background)
+        if rec.pending:
+            self._encoding.append(rec)
+            self.encode_bar.setVisible(True)
+            self._encode_timer.start()
+            self._on_encode_tick()
+            return None
         if path:
             self.statusBar().showMessage(f"Saved {path} ({rec.frames} frames)", 6000)
         return path
+
+    def _on_encode_tick(self) -> None:
+        """Background GIF encodings: progress, then "Saved" or the error."""
+        for rec in list(self._encoding):
+            if rec.pending:
+                continue
+            self._encoding.remove(rec)
+            try:
+                path = rec.poll()
+            except ExportError as e:
+                self.show_error("Movie recording failed", str(e))
+            else:
+                self.statusBar().showMessage(f"Saved {path} ({rec.frames} frames)", 6000)
+        if not self._encoding:
+            self._encode_timer.stop()
+            self.encode_bar.setVisible(False)
+            return
+        rec = self._encoding[0]
+        self.encode_bar.setValue(int(100 * rec.progress))
+        self.statusBar().showMessage(f"Writing {rec.path.name}: {100 * rec.progress:.0f} %")
+
+    def wait_encodings(self, timeout: float = 60.0) -> None:
+        """Wait for background GIF encodings (closing, tests)."""
+        for rec in list(self._encoding):
+            rec.wait(timeout)
+        self._on_encode_tick()
 
     def _on_recording_failed(self, msg: str) -> None:
         """A frame could not be written: the recorder is gone (the frames so far are
@@ -85,7 +120,7 @@ class ExportsMixin:
     @_guarded("Movie recording failed")
     def _on_record_triggered(self, checked=False):
         if self.recorder is not None:
-            self.stop_recording()
+            self.stop_recording(background=True)  # a GIF is encoded in a thread
             return
         p = self._ask_save("Record movie", "MP4 video (*.mp4);;Animated GIF (*.gif)",
                            "soam_run.mp4")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from qtpy import QtWidgets
+from qtpy import QtCore, QtWidgets
 
 import soam_core as sc
 
@@ -51,6 +51,17 @@ class StatusMixin:
         self.loading_bar.setMaximumHeight(14)
         self.loading_bar.setVisible(False)
         sb.addPermanentWidget(self.loading_bar)
+        self.encode_bar = QtWidgets.QProgressBar()  # a GIF encoded in the background
+        self.encode_bar.setObjectName("encode_bar")
+        self.encode_bar.setRange(0, 100)
+        self.encode_bar.setMaximumWidth(160)
+        self.encode_bar.setMaximumHeight(14)
+        self.encode_bar.setVisible(False)
+        sb.addPermanentWidget(self.encode_bar)
+        self._encoding = []
+        self._encode_timer = QtCore.QTimer(self)
+        self._encode_timer.setInterval(100)
+        self._encode_timer.timeout.connect(self._on_encode_tick)
         for key, width in (("state", 150), ("signals", 130), ("units", 90), ("rate", 130),
                            ("stable", 100), ("topology", 230), ("rec", 110)):
             lab = QtWidgets.QLabel("")

@@ -92,3 +92,29 @@ def test_write_error_keeps_frames_and_leaves_the_window_consistent(make_window, 
     rec2 = w.start_recording(tmp_path / "again.mp4", fps=24)
     qtbot.waitUntil(lambda: rec2.frames >= 2, timeout=30000)
     assert w.stop_recording() == tmp_path / "again.mp4"
+
+
+def test_stopping_a_gif_encodes_in_the_background_with_progress(make_window, qtbot,
+                                                                 tmp_path):
+    import time
+
+    w = make_window(None, speed=100)
+    qtbot.waitUntil(lambda: frame_of(w) is not None, timeout=20000)
+    path = tmp_path / "run.gif"
+    rec = w.start_recording(path, fps=10)
+    qtbot.waitUntil(lambda: rec.frames >= 40, timeout=60000)
+    w.controller.pause()
+    qtbot.wait(100)
+    t0 = time.perf_counter()
+    assert w.stop_recording(background=True) is None  # returns at once ...
+    returned = time.perf_counter() - t0
+    assert rec.pending or path.exists()
+    # ... and the GUI keeps handling events (this wait runs the event loop) meanwhile
+    qtbot.waitUntil(lambda: not w._encoding, timeout=60000)
+    assert returned < 0.5
+    assert path.read_bytes()[:6] == b"GIF89a"
+    frames = iio.imread(path, index=None)
+    assert 2 <= frames.shape[0] <= rec.frames
+    assert "Saved" in w.statusBar().currentMessage()
+    assert not w.encode_bar.isVisible()
+    assert rec.progress == 1.0
