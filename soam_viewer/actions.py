@@ -50,7 +50,7 @@ class ActionsMixin:
         S = SHORTCUTS
         A = self.actions_ = {}
         A["play"] = self._action("Play", self.toggle_play, S["play"], "Play / pause (Space)")
-        A["step"] = self._action("Step", self.controller.step, S["step"],
+        A["step"] = self._action("Step", self.step, S["step"],
                                  "Run one batch of `speed` signals, then pause (N)")
         A["reset"] = self._action("Reset", self.reset, S["reset"],
                                   "New network on the same input, with the seed (Ctrl+R)")

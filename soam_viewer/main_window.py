@@ -244,6 +244,11 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
     def toggle_play(self, checked=False):
         self.controller.toggle()
 
+    def step(self, checked=False):
+        """One batch, then pause; a keyframe being shown gives way to the live network."""
+        self.go_live()
+        self.controller.step()
+
     def reset(self, checked=False):
         self.controller.reset(autoplay=self.controller.playing)
 

@@ -116,3 +116,17 @@ def test_replay_and_timeline_movie_without_rerunning(make_window, qtbot, tmp_pat
     assert w.keyframe_index == n - 1  # the view shown before is back
     w.timeline.live_button.click()
     assert not w.scrubbing
+
+
+@pytest.mark.gui
+def test_step_while_scrubbing_goes_live(make_window, qtbot):
+    w = make_window("sphere", speed=500)
+    qtbot.waitUntil(lambda: len(w.keyframes) >= 5, timeout=30000)
+    w.controller.pause()
+    qtbot.waitUntil(lambda: w.timeline.slider.isEnabled(), timeout=5000)
+    w.timeline.slider.setValue(1)
+    assert w.scrubbing
+    last = w.keyframes.signals()[-1]
+    w.actions_["step"].trigger()
+    assert not w.scrubbing
+    qtbot.waitUntil(lambda: w.scene.frame.snapshot.signals > last, timeout=10000)
