@@ -110,19 +110,21 @@ STATE_MEANINGS = (
 
 
 def help_html() -> str:
+    from html import escape as esc
+
     from soam_core import UnitState
 
     from .style import STATE_LABELS, STATE_RGB
 
     states = "".join(
         f'<tr><td><span style="color:#%02x%02x%02x; font-size:16px">&#9632;</span> '
-        f"<b>{STATE_LABELS[st]}</b></td><td>{STATE_MEANINGS[int(st)]}</td></tr>"
+        f"<b>{STATE_LABELS[st]}</b></td><td>{esc(STATE_MEANINGS[int(st)])}</td></tr>"
         % STATE_RGB[st] for st in UnitState)
     info = sc.SOAMParams.field_info()
     from .panels.params_panel import MAIN_FIELDS
 
-    params = "".join(f"<tr><td><b>{info[n].get('symbol', n)}</b> ({n})</td>"
-                     f"<td>{info[n].get('description', '')}</td></tr>"
+    params = "".join(f"<tr><td><b>{esc(info[n].get('symbol', n))}</b> ({n})</td>"
+                     f"<td>{esc(info[n].get('description', ''))}</td></tr>"
                      for n in MAIN_FIELDS if n in info)
     keys = "".join(f"<tr><td><b>{QtGui.QKeySequence(v).toString()}</b></td>"
                    f"<td>{SHORTCUT_WORDS.get(k, k)}</td></tr>" for k, v in SHORTCUTS.items())

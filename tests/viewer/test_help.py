@@ -29,3 +29,16 @@ def test_help_page_explains_states_parameters_and_keys(make_window, qtbot):
     for internal in ("save_network", "toggle_faces", "screenshot_window"):
         assert internal not in text
     dlg.close()
+
+
+def test_help_shows_whole_parameter_descriptions(make_window, qtbot):
+    """Descriptions with "<" (e.g. "f < T_f") are escaped, not cut as HTML."""
+    import soam_core as sc
+    from qtpy import QtWidgets
+
+    w = make_window(None, autoplay=False)
+    dlg = w.show_help()
+    text = dlg.findChild(QtWidgets.QTextBrowser, "help_text").toPlainText()
+    for name in ("T_f", "R", "eta_b"):
+        assert sc.SOAMParams.field_info()[name]["description"] in text, name
+    dlg.close()
