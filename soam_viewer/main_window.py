@@ -65,6 +65,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self._draw_mark = (0.0, 0.0)
         self._closing = False
         self._draw_failed = False  # a drawing error was reported (once)
+        self._last_keyframe_t = 0.0
         self.recorder: MovieRecorder | None = None
 
         self.controller = RunController(params or sc.preset("default"), self)
@@ -330,7 +331,17 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
                 self.chart.refresh()
                 self._last_chart = now
             return
-        f = c.take_latest() if self._may_draw(now) else None
+        if self._may_draw(now):
+            f = c.take_latest()
+        else:
+            f = None
+            if flat_out and now - self._last_keyframe_t >= self.settings.timeline_flat_out_s:
+                # flat out, frames are drawn about once a second: take the newest
+                # snapshot for the timeline alone, a few times a second
+                k = c.take_latest()
+                if k is not None and k is not self._drawn:
+                    self._last_keyframe_t = now
+                    self._record_keyframe(k)
         if f is None or f is self._drawn or self._closing or self.scene.projection is None:
             if chart_due:
                 self.chart.refresh()
@@ -351,6 +362,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
             self.chart.refresh()
             self._last_chart = now
         self._update_numbers(f)
+        self._last_keyframe_t = now
         self._record_keyframe(f)
         if self.recorder is not None:
             self.status_fields["rec"].setText(f"● REC {self.recorder.frames} frames")

@@ -100,3 +100,6 @@ class ViewSettings:
     timeline_recent: int = 300
     #: ... plus an even sample of the whole run of at most this many
     timeline_sparse: int = 200
+    #: flat out (frames drawn ~once a second), a snapshot is taken for the timeline
+    #: alone at most this often (seconds); each costs the worker one snapshot
+    timeline_flat_out_s: float = 0.25

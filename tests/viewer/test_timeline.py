@@ -130,3 +130,21 @@ def test_step_while_scrubbing_goes_live(make_window, qtbot):
     w.actions_["step"].trigger()
     assert not w.scrubbing
     qtbot.waitUntil(lambda: w.scene.frame.snapshot.signals > last, timeout=10000)
+
+
+@pytest.mark.gui
+def test_flat_out_timeline_gets_keyframes_between_drawn_frames(make_window, qtbot):
+    """At speed max a frame is drawn about once a second; the timeline still gets a
+    keyframe a few times a second."""
+    import soam_core as sc
+    from soam_viewer.controller import MAX_SPEED
+
+    w = make_window("sphere", speed=MAX_SPEED, params=sc.preset("default").replace(R=8.0))
+    qtbot.wait(4000)
+    w.controller.pause()
+    qtbot.wait(200)
+    drawn = w.scene.frames_drawn
+    n = len(w.keyframes)
+    assert n >= drawn + 3, (n, drawn)
+    s = w.keyframes.signals()
+    assert s == sorted(s) and len(set(s)) == len(s)
