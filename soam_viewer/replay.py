@@ -39,6 +39,8 @@ class TimelineMixin:
         return self.keyframe_index is not None
 
     def _sync_timeline(self) -> None:
+        if hasattr(self, "status_fields"):  # (built after the timeline)
+            self._update_state_label()
         can = (not self.controller.playing) and len(self.keyframes) > 0
         self.timeline.set_scrubbing(self.scrubbing, can)
         n = len(self.keyframes)

@@ -90,6 +90,8 @@ class StatusMixin:
             txt = "converged" if c.result.converged else "stopped (budget)"
         else:
             txt = "running" if c.playing else "paused"
+        if getattr(self, "keyframe_index", None) is not None:
+            txt = "timeline (" + txt + ")"  # an earlier keyframe is shown
         self.status_fields["state"].setText("● " + txt)
 
 

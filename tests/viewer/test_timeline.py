@@ -67,6 +67,7 @@ def test_scrub_back_while_paused_with_chart_cursor_and_click(make_window, qtbot)
     assert w.summary_fields["signals"].text() == f"{f.snapshot.signals:,}"
     assert w.chart.cursor.isVisible() and w.chart.cursor.value() == f.snapshot.signals
     assert "keyframe 4/" in w.timeline.label.text()
+    assert w.status_fields["state"].text() == "● timeline (paused)"
     # the live frames do not overwrite the keyframe shown
     qtbot.wait(300)
     assert w.scene.frame is f
