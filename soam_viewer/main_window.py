@@ -41,6 +41,9 @@ from .wheel import WheelGuard, guard_wheel
 
 __all__ = ["MainWindow", "SHORTCUTS"]
 
+#: what a snapshot costs the worker per unit (7.1 ms at 3,600 units, with triangles)
+SNAPSHOT_S_PER_UNIT = 2e-6
+
 
 class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixin,
                  TimelineMixin, QtWidgets.QMainWindow):
@@ -316,6 +319,13 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         share = self.settings.flat_out_cpu_share
         return share >= 1 or self._draw_clock.clock() - cpu0 <= share * elapsed
 
+    def _keyframe_interval(self) -> float:
+        """Seconds between the flat-out timeline snapshots (see ViewSettings)."""
+        s = self.settings
+        n = self._drawn.snapshot.n_units if self._drawn is not None else 0
+        return max(s.timeline_flat_out_s, n * SNAPSHOT_S_PER_UNIT
+                   / max(1e-3, s.timeline_flat_out_share))
+
     def _on_frame_tick(self):
         c = self.controller
         samples = c.drain_samples()
@@ -335,7 +345,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
             f = c.take_latest()
         else:
             f = None
-            if flat_out and now - self._last_keyframe_t >= self.settings.timeline_flat_out_s:
+            if flat_out and now - self._last_keyframe_t >= self._keyframe_interval():
                 # flat out, frames are drawn about once a second: take the newest
                 # snapshot for the timeline alone, a few times a second
                 k = c.take_latest()

@@ -101,5 +101,8 @@ class ViewSettings:
     #: ... plus an even sample of the whole run of at most this many
     timeline_sparse: int = 200
     #: flat out (frames drawn ~once a second), a snapshot is taken for the timeline
-    #: alone at most this often (seconds); each costs the worker one snapshot
+    #: alone at most this often (seconds) ...
     timeline_flat_out_s: float = 0.25
+    #: ... and less often for big networks, so that these snapshots (about 2 us a
+    #: unit in the worker) take at most this share of its time
+    timeline_flat_out_share: float = 0.03

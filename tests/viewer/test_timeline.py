@@ -140,7 +140,11 @@ def test_flat_out_timeline_gets_keyframes_between_drawn_frames(make_window, qtbo
     import soam_core as sc
     from soam_viewer.controller import MAX_SPEED
 
-    w = make_window("sphere", speed=MAX_SPEED, params=sc.preset("default").replace(R=8.0))
+    from soam_viewer.style import ViewSettings
+
+    # at most one drawn frame a second, as on a loaded machine with software GL
+    w = make_window("sphere", speed=MAX_SPEED, params=sc.preset("default").replace(R=8.0),
+                    settings=ViewSettings(multi_samples=0, flat_out_fps=1.0))
     qtbot.wait(4000)
     w.controller.pause()
     qtbot.wait(200)
