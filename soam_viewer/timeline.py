@@ -56,16 +56,18 @@ class Keyframes:
             return False
         self._last = sig
         self._recent.append(frame)
-        limit = self.recent_max
-        if self.max_bytes and len(self._recent) > 8:
-            # a big network: fewer recent frames, so the store stays within max_bytes
+        limit, sparse_max = self.recent_max, self.sparse_max
+        if self.max_bytes:
+            # a big network: fewer frames, so that the ring and the sample each stay
+            # within half of max_bytes
             per = max(1, frame_bytes(frame))
             limit = max(8, min(limit, self.max_bytes // 2 // per))
+            sparse_max = max(16, min(sparse_max, self.max_bytes // 2 // per))
         while len(self._recent) > limit:
             self._recent.popleft()
         if not self._sparse or sig - int(self._sparse[-1].snapshot.signals) >= self._step:
             self._sparse.append(frame)
-            if len(self._sparse) > self.sparse_max:
+            while len(self._sparse) > sparse_max:
                 self._sparse = self._sparse[::2]  # keeps the first frame
                 s0, s1 = (int(f.snapshot.signals) for f in (self._sparse[0], self._sparse[-1]))
                 self._step = max(1, (s1 - s0) // max(1, len(self._sparse) - 1))

@@ -43,10 +43,13 @@ def test_keyframes_are_bounded_and_cover_the_whole_run():
 
 
 def test_keyframes_respect_the_memory_budget():
-    k = Keyframes(recent=300, sparse=10, max_bytes=2 * 2 ** 20)
-    for s in range(1000):
-        k.add(_Frame(s, n=20000))  # ~260 kB each
-    assert k.nbytes() <= 2 * 2 ** 20 + 10 * 300_000
+    budget = 8 * 2 ** 20
+    k = Keyframes(recent=300, sparse=200, max_bytes=budget)
+    for s in range(3000):
+        k.add(_Frame(s, n=20000))  # ~260 kB each: 300 + 200 of them would be 130 MB
+    assert k.nbytes() <= budget
+    assert len(k) >= 16 + 8
+    assert k.signals()[0] == 0 and k.signals()[-1] == 2999
 
 
 @pytest.mark.gui
