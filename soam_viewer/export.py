@@ -62,13 +62,20 @@ def _temp_sibling(path: Path) -> Path:
 class MovieRecorder:
     """Record the 3D view as MP4 (H.264 through imageio-ffmpeg) or GIF.
 
-    Frames are appended by the scene after each drawn frame (``write``).  The
-    movie is written to a temporary file and renamed on :meth:`close`.
+    Frames are appended by the scene after each drawn frame (``write``), or
+    given as images (``append``, e.g. a replay of the timeline).  Every frame
+    has the size of the first one: a view that changes size while recording
+    (the end-of-run banner, a resized window) is scaled to fit and padded with
+    the background colour, so the encoder never sees two sizes.  The movie is
+    written to a temporary file and renamed on :meth:`close`; if writing a
+    frame fails, the frames written so far are still saved (see
+    :attr:`saved_after_error`) and :class:`ExportError` is raised.
     Playback runs at ``fps``; each frame is one drawn snapshot, so with
     speed = N signals per frame the movie shows N signals per movie frame.
     """
 
-    def __init__(self, path, fps: int = 30, quality: int = 7):
+    def __init__(self, path, fps: int = 30, quality: int = 7,
+                 size: tuple[int, int] | None = None, pad_rgb=(38, 40, 46)):
         self.path = Path(path)
         ext = self.path.suffix.lower()
         if ext not in MOVIE_FORMATS:
@@ -83,64 +90,165 @@ class MovieRecorder:
         self.fps = int(fps)
         self.quality = int(quality)
         self.frames = 0
+        #: (width, height) of every frame: the first frame's (even) size unless given
+        self.size = None if size is None else (_even(size[0]), _even(size[1]))
+        self.pad_rgb = tuple(int(c) for c in pad_rgb)
+        #: frames that had to be scaled to the movie's size
+        self.fitted = 0
+        #: the path of the movie saved after a write error (None: no error, or nothing saved)
+        self.saved_after_error: Path | None = None
         self._tmp = _temp_sibling(self.path)
-        self._plotter = None
+        self._writer = None
         self.active = False
 
-    def start(self, plotter) -> None:
+    @property
+    def is_gif(self) -> bool:
+        return self.path.suffix.lower() == ".gif"
+
+    def start(self, plotter=None) -> None:
+        """Open the encoder (``plotter`` is accepted for compatibility, not needed)."""
+        from imageio import get_writer
+
         try:
-            if self.path.suffix.lower() == ".mp4":
-                # macro_block_size=2: any even frame size is encoded as is
-                plotter.open_movie(str(self._tmp), framerate=self.fps, quality=self.quality,
-                                   macro_block_size=2)
+            if self.is_gif:
+                self._writer = _GifFrames()  # encoded at close, possibly in a thread
             else:
-                plotter.open_gif(str(self._tmp), fps=self.fps, subrectangles=True)
+                # macro_block_size=2: any even frame size is encoded as is
+                self._writer = get_writer(str(self._tmp), format="FFMPEG", fps=self.fps,
+                                          quality=self.quality, macro_block_size=2)
         except Exception as e:
             self._discard()
             raise ExportError(f"{self.path}: cannot start the movie ({e})") from None
-        self._plotter = plotter
         self.active = True
 
     def write(self, plotter) -> None:
         """Render the view and append it as one frame."""
+        plotter.render()
         if not self.active:
-            plotter.render()
+            return
+        self.append(np.asarray(plotter.image))
+
+    def fit(self, image: np.ndarray) -> np.ndarray:
+        """``image`` (h, w, 3|4) as an RGB frame of the movie's size: scaled to fit,
+        keeping its aspect ratio, and centred on the background colour."""
+        img = np.ascontiguousarray(np.asarray(image)[..., :3], dtype=np.uint8)
+        h, w = img.shape[:2]
+        if self.size is None:
+            self.size = (_even(w), _even(h))
+        W, H = self.size
+        if (w, h) == (W, H):
+            return img
+        self.fitted += 1
+        if (w - W) in (0, 1) and (h - H) in (0, 1):  # an odd size cut to even
+            return np.ascontiguousarray(img[:H, :W])
+        from PIL import Image
+
+        s = min(W / w, H / h)
+        nw, nh = max(1, min(W, round(w * s))), max(1, min(H, round(h * s)))
+        small = np.asarray(Image.fromarray(img).resize((nw, nh), Image.BILINEAR))
+        out = np.empty((H, W, 3), np.uint8)
+        out[:] = self.pad_rgb
+        y0, x0 = (H - nh) // 2, (W - nw) // 2
+        out[y0:y0 + nh, x0:x0 + nw] = small
+        return out
+
+    def append(self, image: np.ndarray) -> None:
+        """Append one image as a frame (fitted to the movie's size)."""
+        if not self.active:
             return
         try:
-            plotter.write_frame()
+            self._writer.append_data(self.fit(image))
         except Exception as e:
-            self.abort()
-            raise ExportError(f"{self.path}: writing frame {self.frames + 1} failed ({e})") \
+            n = self.frames
+            self.saved_after_error = self._finish_after_error()
+            kept = (f"; the first {n} frames were saved to {self.saved_after_error}"
+                    if self.saved_after_error else "")
+            raise ExportError(f"{self.path}: writing frame {n + 1} failed ({e}){kept}") \
                 from None
         self.frames += 1
 
-    def close(self) -> Path | None:
-        """Finish the file; returns its path (None if no frame was written)."""
-        if self._plotter is None:
+    def close(self, background: bool = False) -> Path | None:
+        """Finish the file; returns its path (None if no frame was written).
+
+        With ``background`` a GIF is encoded in a thread (it takes seconds): close
+        returns None at once, :attr:`progress` goes from 0 to 1, and :meth:`poll`
+        tells when it is done (and raises its error, if any)."""
+        if self._writer is None:
             return None
         self.active = False
-        w = getattr(self._plotter, "mwriter", None)
-        self._plotter.mwriter = None
-        self._plotter = None
-        try:
-            if w is not None:
+        w, self._writer = self._writer, None
+        if self.frames == 0:
+            try:
                 w.close()
+            except Exception:
+                pass
+            self._discard()
+            return None
+        if background and isinstance(w, _GifFrames):
+            import threading
+
+            self.pending = True
+            self._thread = threading.Thread(target=self._finish_gif, args=(w,),
+                                            name="gif-encoder", daemon=True)
+            self._thread.start()
+            return None
+        if isinstance(w, _GifFrames):
+            self._finish_gif(w)
+            return self.poll()
+        try:
+            w.close()
         except Exception as e:
             self._discard()
             raise ExportError(f"{self.path}: finishing the movie failed ({e})") from None
-        if self.frames == 0:
-            self._discard()
-            return None
         os.replace(self._tmp, self.path)
         os.chmod(self.path, 0o644)
         return self.path
 
+    #: a GIF is being encoded in the background
+    pending = False
+    #: 0..1 of the GIF encoding
+    progress = 0.0
+    _error = None
+    _thread = None
+
+    def _finish_gif(self, frames: "_GifFrames") -> None:
+        try:
+            frames.encode(self._tmp, self.fps, self._set_progress)
+            os.replace(self._tmp, self.path)
+            os.chmod(self.path, 0o644)
+        except Exception as e:
+            self._discard()
+            self._error = f"{self.path}: finishing the movie failed ({e})"
+        self.progress = 1.0
+        self.pending = False
+
+    def _set_progress(self, x: float) -> None:
+        self.progress = float(x)
+
+    def poll(self) -> Path | None:
+        """After a background close: the path once written (None while encoding);
+        raises ExportError if the encoding failed."""
+        if self.pending:
+            return None
+        if self._error:
+            raise ExportError(self._error)
+        return self.path
+
+    def wait(self, timeout: float | None = None) -> Path | None:
+        if self._thread is not None:
+            self._thread.join(timeout)
+        return self.poll()
+
+    def _finish_after_error(self) -> Path | None:
+        try:
+            return self.close()
+        except Exception:
+            self._discard()
+            return None
+
     def abort(self) -> None:
         self.active = False
-        w = getattr(self._plotter, "mwriter", None) if self._plotter is not None else None
-        if self._plotter is not None:
-            self._plotter.mwriter = None
-            self._plotter = None
+        w, self._writer = self._writer, None
         if w is not None:
             try:
                 w.close()
@@ -153,6 +261,42 @@ class MovieRecorder:
             self._tmp.unlink()
         except OSError:
             pass
+
+
+class _GifFrames:
+    """A GIF's frames, kept until :meth:`encode` (as imageio's GIF writer does too)."""
+
+    def __init__(self):
+        self.frames: list[np.ndarray] = []
+
+    def append_data(self, img: np.ndarray) -> None:
+        self.frames.append(np.ascontiguousarray(img))
+
+    def close(self) -> None:
+        self.frames = []
+
+    def encode(self, path, fps: int, progress=None) -> None:
+        """Palettize each frame (reporting progress), then write the animation."""
+        from PIL import Image
+
+        n = len(self.frames)
+        pal = []
+        for k, f in enumerate(self.frames):
+            pal.append(Image.fromarray(f).quantize(256, method=Image.Quantize.MEDIANCUT,
+                                                   dither=Image.Dither.NONE))
+            if progress is not None:
+                progress(0.9 * (k + 1) / n)
+        self.frames = []
+        with open(path, "wb") as fh:
+            pal[0].save(fh, format="GIF", save_all=True, append_images=pal[1:], loop=0,
+                        duration=max(20, round(1000 / fps)), disposal=1)
+        if progress is not None:
+            progress(1.0)
+
+
+def _even(n) -> int:
+    n = int(n)
+    return max(2, n - (n % 2))
 
 
 def save_network_file(path, snapshot) -> None:

@@ -21,12 +21,12 @@ from vtkmodules.vtkCommonCore import vtkPoints
 from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkMapper, vtkPointPicker
 
-from soam_core import UnitState
+from soam_core.export import ExportError
 
 from . import _polydata as P
+from .legend import StateLegend
 from .style import (BACKGROUND, BACKGROUND_TOP, EDGE_COLOUR, FACE_COLOUR, HIGHLIGHT_COLOUR,
-                    INPUT_COLOUR, STATE_LABELS, ViewSettings, state_colours_float,
-                    state_colours_hex)
+                    INPUT_COLOUR, ViewSettings, state_colours_hex)
 
 __all__ = ["SceneView"]
 
@@ -87,6 +87,8 @@ class SceneView(QtWidgets.QWidget):
     file_dropped = QtCore.Signal(str)
     #: emitted after each drawn frame: (serial, seconds the draw took)
     frame_drawn = QtCore.Signal(int, float)
+    #: writing a movie frame failed: the message (the recorder is detached first)
+    recording_failed = QtCore.Signal(str)
 
     def __init__(self, settings: ViewSettings | None = None, parent=None):
         super().__init__(parent)
@@ -109,6 +111,7 @@ class SceneView(QtWidgets.QWidget):
         self.plotter.remove_all_lights()
         self.plotter.add_light(pv.Light(light_type="headlight"))
         self.recorder = None  # export.MovieRecorder while recording
+        self.up_axis = "z"
         self.projection: P.Projection | None = None
         self.source = None
         self.frame = None  # the drawn Frame
@@ -164,9 +167,12 @@ class SceneView(QtWidgets.QWidget):
                                            name="link", pickable=False, lighting=False)
         m = P.points_polydata(empty)
         self._meshes["sel"] = m
-        self._actors["sel"] = pl.add_mesh(m, color="white", point_size=2.2 * s.point_size,
+        # the clicked unit: a big ball in the link's orange (white vanished on the light
+        # triangles), drawn over the surface it sits in
+        self._actors["sel"] = pl.add_mesh(m, color=HIGHLIGHT_COLOUR,
+                                          point_size=2.2 * s.point_size,
                                           render_points_as_spheres=True, name="sel",
-                                          pickable=False)
+                                          pickable=False, lighting=False)
         for k in ("units", "edges", "faces"):
             self._meshes[k].SetPoints(self._points)
         self._set_points(empty)
@@ -178,16 +184,21 @@ class SceneView(QtWidgets.QWidget):
 
     def set_legend_visible(self, on: bool) -> None:
         self.settings.show_legend = on
-        if on and self._legend is None:
-            cols = state_colours_float()
-            labels = [[STATE_LABELS[st], cols[int(st)]] for st in UnitState]
-            self._legend = self.plotter.add_legend(labels, bcolor=(0.62, 0.62, 0.65),
-                                                   face="circle", size=(0.15, 0.22),
-                                                   loc="upper right", background_opacity=0.9)
-        elif not on and self._legend is not None:
-            self.plotter.remove_legend()
-            self._legend = None
+        if self._legend is None:
+            self._legend = StateLegend(self.plotter.renderer)
+            self._place_legend(force=True)
+            # every render (ours, a resize's, the interactor's) first checks the size
+            self.plotter.renderer.AddObserver("StartEvent", lambda *a: self._place_legend())
+        self._legend.set_visible(on)
         self.render()
+
+    def _place_legend(self, force: bool = False) -> None:
+        """Keep the legend in the top right corner at its pixel size (on resize)."""
+        if self._legend is None:
+            return
+        size = tuple(self.plotter.render_window.GetSize())
+        if force or size != self._legend.size:
+            self._legend.place(*size)
 
     # ------------------------------------------------------------------ input
     def set_source(self, source, projection: str | None = None) -> None:
@@ -294,6 +305,13 @@ class SceneView(QtWidgets.QWidget):
             self._topo[layer] = cells
         self._meshes[layer].Modified()
 
+    def clear_network(self) -> None:
+        """Show no network (a new run before its first frame); the input stays."""
+        self.frame = None
+        self.clear_selection()
+        self._clear_network()
+        self.render()
+
     def _clear_network(self) -> None:
         self._set_points(np.zeros((0, 3), np.float32))
         for layer, k in (("units", 1), ("edges", 2), ("faces", 3)):
@@ -307,7 +325,11 @@ class SceneView(QtWidgets.QWidget):
         if self._closed:
             return
         if self.recorder is not None and self.recorder.active:
-            self.recorder.write(self.plotter)  # renders, then appends the frame
+            try:
+                self.recorder.write(self.plotter)  # renders, then appends the frame
+            except ExportError as e:
+                self.recorder = None
+                self.recording_failed.emit(str(e))
         else:
             self.plotter.render()
 
@@ -374,21 +396,35 @@ class SceneView(QtWidgets.QWidget):
             self.plotter.reset_camera(render=False)
         self.render()
 
+    def set_up_axis(self, axis: str) -> None:
+        """"z" or "y": which axis points up on screen; shows the isometric view."""
+        if axis not in ("y", "z"):
+            raise ValueError(f"unknown up axis {axis!r}")
+        self.up_axis = axis
+        self.view("iso")
+
     def view(self, name: str) -> None:
-        """Standard views: +x -x +y -y +z -z iso."""
+        """Standard views: +x -x +y -y +z -z iso, with ``up_axis`` up where it can be."""
         pl = self.plotter
         neg = name.startswith("-")
         axis = name.lstrip("+-")
-        if axis == "iso":
-            pl.view_isometric(render=False)
-        elif axis == "x":
-            pl.view_yz(negative=neg, render=False)
-        elif axis == "y":
-            pl.view_xz(negative=neg, render=False)
-        elif axis == "z":
-            pl.view_xy(negative=neg, render=False)
-        else:
+        if axis not in ("iso", "x", "y", "z"):
             raise ValueError(f"unknown view {name!r}")
+        if self.up_axis == "z":
+            if axis == "iso":
+                pl.view_isometric(render=False)
+            elif axis == "x":
+                pl.view_yz(negative=neg, render=False)
+            elif axis == "y":
+                pl.view_xz(negative=neg, render=False)
+            else:
+                pl.view_xy(negative=neg, render=False)
+        else:  # Y up (most mesh files): looking along Y, Z points up instead
+            vec = {"iso": (1, 1, 1), "x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}[axis]
+            if neg:
+                vec = tuple(-c for c in vec)
+            up = (0, 0, -1) if axis == "y" else (0, 1, 0)
+            pl.view_vector(vec, viewup=up, render=False)
         self.reset_camera()
 
     # ------------------------------------------------------------------ picking
