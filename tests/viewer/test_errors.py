@@ -79,7 +79,7 @@ class _FailingSource(sc.PointSetSource):
         super().__init__(v / np.linalg.norm(v, axis=1, keepdims=True), name="flaky")
         self.calls = 0
 
-    def sample_full(self, n, rng, jitter=0.0):  # what the runner and the worker draw signals with
+    def sample_full(self, n, rng, jitter=0.0, **kw):  # what the runner and the worker draw signals with
         self.calls += 1
         if self.calls > 5:
             raise RuntimeError("sensor unplugged")
