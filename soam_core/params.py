@@ -144,7 +144,7 @@ class SOAMParams:
                               "network starts: it applies only if its first signals come with "
                               "normals, and on such a network a new value weighs the next "
                               "signals (0 = off).", live=False)
-    normal_spread: float = _num(0.5, 0.0, 1.0, "c_ns",
+    normal_spread: float = _num(0.0, 0.0, 1.0, "c_ns",
                                 "Mesh vertices with the lift on: each signal's normal is "
                                 "blended with a random neighbour vertex's by a uniform "
                                 "fraction up to c_ns, so that at a sharp crease the lifted "
