@@ -1,0 +1,487 @@
+"""``run_signals`` itself, one signal at a time, on hand-built networks.
+
+Each test builds a small network inside a real SOAM (tests/core/netfix.py),
+feeds it signals placed on a chosen unit so the winner and the second are
+known, and checks what the kernel did against the numbers of SOAM_SPEC §3-§5:
+the firing counters (§4.1), the thresholds (§4.2), the edges (steps 3-5), the
+landmarks (step 9) and the winner's state (step 7), and every option that
+changes one of those rules.
+"""
+
+import numpy as np
+import pytest
+
+from soam_core import SOAMParams, UnitState as S
+from soam_core import _kernels as K
+
+from netfix import Net, octahedron_edges, octahedron_positions
+
+FLOOR = 1 - 1 / 1.3  # firing-counter floor, spec §4.1
+HAB = 1 - (1 / 24.5) / 3.0  # threshold factor per singular win, spec §4.2: 0.986395
+DIS = 1 - (1 / 24.5) / 9.0  # recovery factor per regular win: 0.995465
+P0 = SOAMParams(inactivity_limit=0, T_age=1000)
+
+
+def _star(n=4, r=10.0):
+    """Unit 0 at the origin joined to n units on a circle of radius r (z = 0)."""
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    P = np.vstack([[0.0, 0, 0], np.c_[r * np.cos(a), r * np.sin(a), np.zeros(n)]])
+    return P, [(0, i) for i in range(1, n + 1)]
+
+
+# ------------------------------------------------------------------ §4.1 firing counters
+def test_winner_and_neighbour_counters_follow_tau_f_and_tau_fn():
+    net = Net([[0, 0, 0], [30, 0, 0], [0, 40, 0]], [(0, 1), (0, 2)], params=P0)
+    winner = [0.6997, 0.5166, 0.4050, 0.3370, 0.2955, 0.2703, 0.2548, 0.2454, 0.2397]
+    prev = 1.0
+    for k in range(1, 46):
+        net.signal([0, 0, 0])
+        if k <= 9:
+            assert net.firing(0) == pytest.approx(winner[k - 1], abs=1e-4), k
+        fn = net.firing(1)
+        # factor 1 - α_h/τ_f,n = 0.90928 per hit (τ_f would give 0.60961)
+        assert (fn - FLOOR) / (prev - FLOOR) == pytest.approx(0.90928, abs=1e-5), k
+        assert net.firing(2) == fn
+        prev = fn
+        # with T_f = 0.243 a neighbour habituates after 44 hits (45 with the
+        # spec's 0.242308): f = 0.242485 then
+        assert (fn < net.params.T_f) == (k >= 44), k
+        if k == 44:
+            assert fn == pytest.approx(0.242485, abs=1e-6)
+
+
+def test_edges_of_a_non_exempt_winner_age_and_the_hebbian_edge_is_reset():
+    net = Net([[0, 0, 0], [30, 0, 0], [0, 40, 0]], [(0, 1), (0, 2)], params=P0)
+    net.set_age(0, 1, 7)
+    for k in range(1, 4):
+        net.signal([0, 0, 0])
+        assert net.age(0, 1) == 1  # step 3 resets {b, s} to 0, step 4 ages it
+        assert net.age(0, 2) == k
+        assert net.age(2, 0) == k  # both halves of the edge
+
+
+# ------------------------------------------------------------------ steps 3-4: edges
+@pytest.mark.parametrize("winner, exemption, bstable, dropped", [
+    (S.ACTIVE, "regular", False, True),
+    (S.CONNECTED, "regular", False, True),
+    (S.SINGULAR, "regular", False, True),
+    (S.DISK, "regular", False, False),
+    (S.HALF_DISK, "regular", False, False),
+    (S.BOUNDARY, "regular", False, False),
+    (S.PATCH, "regular", False, False),
+    (S.DISK, "none", False, True),
+    (S.PATCH, "none", False, True),
+    (S.DISK, "stable", False, True),
+    (S.PATCH, "stable", False, False),
+    (S.BOUNDARY, "stable", False, True),
+    (S.BOUNDARY, "stable", True, False),
+])
+def test_aging_drops_old_edges_and_isolated_units_unless_exempt(winner, exemption, bstable,
+                                                                dropped):
+    p = SOAMParams(inactivity_limit=0, T_age=30, aging_exemption=exemption,
+                   boundary_stable=bstable)
+    net = Net([[0, 0, 0], [10, 0, 0], [0, 50, 0]], [(0, 2)], states=S.HABITUATED, params=p)
+    net.set_states([winner, S.HABITUATED, S.HABITUATED])
+    net.set_age(0, 2, 30)  # at T_age: one more aging step removes it
+    net.signal([0, 0, 0])
+    assert (0, 1) in net.edges()  # the competitive Hebbian edge is new
+    if dropped:
+        assert net.edges() == [(0, 1)]
+        assert not net.alive(2) and net.m.n_units_ == 2  # left with no edge: deleted
+    else:
+        assert net.edges() == [(0, 1), (0, 2)] and net.age(0, 2) == 30
+        assert net.alive(2) and net.m.n_units_ == 3
+
+
+def test_inactivity_reaper_removes_a_component_that_never_wins():
+    """Units 2-3 form their own component and never win; aging cannot touch their
+    edge (only a winner's edges age), so only the reaper can remove them."""
+    P = [[0, 0, 0], [10, 0, 0], [200, 200, 200], [210, 200, 200]]
+    for limit, kept in ((0, True), (1000, False)):
+        net = Net(P, [(0, 1), (2, 3)], params=SOAMParams(inactivity_limit=limit))
+        net.m.partial_fit(np.tile([[0.0, 0, 0], [10.0, 0, 0]], (600, 1)))  # 0 and 1 win in turn
+        assert net.alive(2) == kept and net.alive(3) == kept
+        assert net.alive(0) and net.alive(1)
+        assert net.m.n_units_ == (4 if kept else 2)
+
+
+# ------------------------------------------------------------------ step 5: insertion
+def _insertion_net(params, firing0=0.235, thr0=5.0):
+    # 0 at the origin, 1 its only neighbour; the signal at (-20, 0, 0) has b = 0, s = 1
+    return Net([[0, 0, 0], [30, 0, 0], [0, 0, 90], [0, 0, 95]], [(0, 1), (2, 3)],
+               states=[S.HABITUATED, S.HABITUATED, S.ACTIVE, S.ACTIVE],
+               firing=[firing0, 1, 1, 1], thr=[thr0, 25, 25, 25], params=params)
+
+
+def test_insertion_between_winner_and_signal_replaces_the_hebbian_edge():
+    p = SOAMParams(inactivity_limit=0)
+    net = _insertion_net(p)
+    net.signal([-20, 0, 0])
+    assert net.m.n_units_ == 5
+    v = 4
+    assert net.edges() == [(0, v), (1, v), (2, 3)]  # {b, s} removed, {b, v}, {v, s} added
+    assert net.state(v) == S.ACTIVE and net.thr(v) == p.R
+    fv = 1.0 + (1.3 * 0 - 1) / p.tau_fn  # v is a neighbour of b in step 6
+    assert net.firing(v) == pytest.approx(fv, rel=1e-12)
+    assert net.firing(1) == 1.0  # s is no longer b's neighbour this tick
+    # v starts at (p_b + ξ)/2 and moves as a neighbour in step 9
+    np.testing.assert_allclose(net.pos(v), [-10 - 10 * p.eta_n * fv, 0, 0], rtol=1e-12)
+    fb = net.firing(0)
+    np.testing.assert_allclose(net.pos(0), [-20 * p.eta_b * fb, 0, 0], rtol=1e-12)
+
+
+@pytest.mark.parametrize("change, inserted", [
+    ({}, True),
+    ({"firing0": 0.3}, False),      # not habituated
+    ({"thr0": 25.0}, False),        # the signal is within r_b
+    ({"max_units": 4}, False),      # the network is full
+    ({"max_units": 5}, True),
+])
+def test_insertion_condition(change, inserted):
+    change = dict(change)
+    p = SOAMParams(inactivity_limit=0, max_units=change.pop("max_units", 100000))
+    net = _insertion_net(p, **change)
+    net.signal([-20, 0, 0])
+    assert net.m.n_units_ == (5 if inserted else 4)
+    assert ((0, 1) in net.edges()) != inserted
+
+
+# ------------------------------------------------------------------ §3.1 face completion
+@pytest.mark.parametrize("face, states, edges, added", [
+    (True, S.CONNECTED, [(0, 1), (1, 2)], (0, 2)),    # {b,t} missing, {s,t} there
+    (True, S.CONNECTED, [(0, 1), (0, 2)], (1, 2)),    # {s,t} missing, {b,t} there
+    (True, S.HALF_DISK, [(0, 1), (1, 2)], (0, 2)),
+    (True, S.BOUNDARY, [(0, 1), (1, 2)], (0, 2)),
+    (False, S.CONNECTED, [(0, 1), (1, 2)], None),
+    (True, S.DISK, [(0, 1), (1, 2)], None),           # only connected / half-disk / boundary
+    (True, S.CONNECTED, [(0, 1)], None),              # two edges missing: not eager
+])
+def test_face_completion_on_witness(face, states, edges, added):
+    p = SOAMParams(inactivity_limit=0, face_completion=face)
+    # b = 0, s = 1 (10 away), t = 2 (12 away), a fourth unit far off
+    net = Net([[0, 0, 0], [10, 0, 0], [0, 12, 0], [0, 0, 80]], edges + [(2, 3)],
+              states=states, params=p)
+    net.signal([0, 0, 0])
+    got = set(net.edges()) - set(edges) - {(2, 3)}
+    assert got == (set() if added is None else {added})
+
+
+# ------------------------------------------------------------------ step 7: the winner's state
+def _oct(states, winner_state, params=P0, **kw):
+    net = Net(octahedron_positions(), octahedron_edges(), params=params, **kw)
+    st = np.full(6, states, dtype=np.int8)
+    st[0] = winner_state
+    net.set_states(st)
+    return net
+
+
+@pytest.mark.parametrize("winner, others, odd, expected", [
+    (S.DISK, S.DISK, None, S.PATCH),
+    (S.DISK, S.DISK, S.CONNECTED, S.DISK),        # a neighbour is not regular
+    (S.DISK, S.DISK, S.SINGULAR, S.DISK),
+    (S.DISK, S.DISK, S.HABITUATED, S.DISK),
+    (S.DISK, S.DISK, S.ACTIVE, S.HABITUATED),     # a neighbour is still active
+    (S.PATCH, S.PATCH, None, S.PATCH),
+    (S.PATCH, S.PATCH, S.CONNECTED, S.DISK),
+    (S.PATCH, S.PATCH, S.HABITUATED, S.DISK),
+    (S.CONNECTED, S.CONNECTED, None, S.DISK),
+    (S.SINGULAR, S.PATCH, None, S.CONNECTED),
+    (S.HABITUATED, S.CONNECTED, None, S.CONNECTED),
+    (S.HABITUATED, S.CONNECTED, S.ACTIVE, S.HABITUATED),
+])
+def test_winner_state_on_an_octahedron(winner, others, odd, expected):
+    net = _oct(others, winner, firing=np.full(6, 0.235))
+    if odd is not None:
+        st = net.st["state"][:6].copy()
+        st[1] = odd
+        net.set_states(st)
+    net.signal(net.pos(0))
+    assert S(net.state(0)) == expected
+    assert net.st["counts"][expected] == (net.st["state"][:6] == expected).sum()
+
+
+def test_active_winner_habituates_at_its_ninth_win_in_the_kernel():
+    net = _oct(S.HABITUATED, S.ACTIVE)
+    x = net.pos(0)
+    for k in range(1, 10):
+        net.signal(x)
+        assert S(net.state(0)) == (S.HABITUATED if k == 9 else S.ACTIVE), k
+
+
+def test_link_singular_winner_stays_singular_and_half_disk_rim():
+    P, E = _star(4)
+    net = Net(P, E + [(1, 2), (1, 3), (1, 4)], states=S.HABITUATED, params=P0)  # K1,3 link
+    net.set_states([S.CONNECTED] + [S.HABITUATED] * 4)
+    net.signal([0, 0, 0])
+    assert S(net.state(0)) == S.SINGULAR
+    net = Net(P, E + [(1, 2), (2, 3), (3, 4)], params=P0)  # a path: half-disk
+    net.set_states([S.CONNECTED] + [S.CONNECTED] * 4)
+    net.signal([0, 0, 0])
+    assert S(net.state(0)) == S.HALF_DISK
+
+
+def test_run_signals_step_7_agrees_with_next_state_on_random_graphs():
+    """Differential check of the in-place copy of ``next_state`` in ``run_signals``:
+    random small graphs, random states and counters, one signal on a random unit
+    (placed on it, its nearest other unit joined to it, so no edge changes and no
+    insertion); the state the kernel gives the winner must be what ``next_state``
+    computes from the graph and counters after the step."""
+    rng = np.random.default_rng(7)
+    seen = set()
+    for case in range(400):
+        dim = 1 if case % 4 == 0 else 2
+        n = int(rng.integers(4, 11))
+        P = rng.uniform(0, 60, (n, 3))
+        if case % 2:  # a wheel (link a cycle) with a few edges flipped: disk-like links
+            b = 0
+            m = int(rng.integers(3, n))
+            edges = {(0, i) for i in range(1, m + 1)} | {(i, i % m + 1) for i in range(1, m + 1)}
+            edges = {(min(e), max(e)) for e in edges}
+            for i in range(n):
+                for j in range(i + 1, n):
+                    if rng.random() < 0.06:
+                        edges ^= {(i, j)}
+            pr = [.03, .05, .08, .16, .22, .16, .22, .08]
+        else:
+            b = int(rng.integers(n))
+            edges = {(i, j) for i in range(n) for j in range(i + 1, n) if rng.random() < 0.45}
+            pr = [.06, .12, .16, .14, .16, .12, .16, .08]
+        d = np.linalg.norm(P - P[b], axis=1)
+        d[b] = np.inf
+        s = int(np.argmin(d))
+        edges.add((min(b, s), max(b, s)))
+        states = rng.choice(8, n, p=pr).astype(np.int8)
+        firing = rng.choice([0.235, 0.24, 0.3, 0.8], n)
+        net = Net(P, sorted(edges), states=states, firing=firing,
+                  params=SOAMParams(inactivity_limit=0, dim=dim))
+        before = net.st["state"].copy()
+        net.signal(P[b])
+        st = net.st
+        Kd = st["nbr"].shape[1]
+        want = K.next_state(b, before, st["firing"], st["nbr"], st["deg"], dim, net.params.T_f,
+                            np.zeros_like(st["mark"]), np.zeros_like(st["loc"]),
+                            np.zeros(K.N_CNT, np.int64), np.zeros(Kd, np.int64),
+                            np.zeros(Kd, np.int64), np.full(len(before), -1, np.int8))
+        assert net.state(b) == want, (case, S(before[b]), S(want), S(net.state(b)))
+        np.testing.assert_array_equal(np.delete(st["state"][:n], b), np.delete(before[:n], b))
+        seen.add((int(before[b]), int(want)))
+    # the cases cover the transitions that depend on the neighbours
+    for t in [(S.DISK, S.PATCH), (S.DISK, S.DISK), (S.PATCH, S.DISK), (S.PATCH, S.PATCH),
+              (S.HALF_DISK, S.BOUNDARY), (S.HALF_DISK, S.HALF_DISK),
+              (S.BOUNDARY, S.HALF_DISK), (S.DISK, S.HABITUATED), (S.HABITUATED, S.CONNECTED)]:
+        assert (int(t[0]), int(t[1])) in seen, t
+
+
+# ------------------------------------------------------------------ §4.2 thresholds (step 8)
+def _singular_net(params, thr0=25.0):
+    P, E = _star(4)
+    net = Net(P, E + [(1, 2), (1, 3), (1, 4)], params=params, thr=thr0)
+    net.set_states([S.SINGULAR] + [S.HABITUATED] * 4)
+    return net
+
+
+def test_singular_winner_threshold_habituates_towards_r_min():
+    net = _singular_net(P0)
+    prev = 25.0
+    for k in range(1, 6):
+        net.signal([0, 0, 0])
+        assert S(net.state(0)) == S.SINGULAR
+        # factor 1 - α_r/τ_r,hab = 0.986395 per singular win
+        assert (net.thr(0) - 0.5) / (prev - 0.5) == pytest.approx(0.986395, abs=1e-6), k
+        assert net.thr(0) == pytest.approx(0.5 + 24.5 * HAB ** k, abs=1e-9), k
+        prev = net.thr(0)
+        assert net.thr(1) == 25.0  # only the winner's
+
+
+def test_regular_winner_threshold_recovers_towards_R_and_stable_neighbours_stay():
+    net = _oct(S.PATCH, S.PATCH, thr=5.0)
+    x = net.pos(0) + [0.5, 0, 0]
+    before = [net.pos(u) for u in range(6)]
+    prev = 5.0
+    for k in range(1, 4):
+        net.signal(x)
+        assert S(net.state(0)) == S.PATCH
+        # factor 1 - α_r/τ_r,dis = 0.995465 per regular win
+        assert (25 - net.thr(0)) / (25 - prev) == pytest.approx(0.995465, abs=1e-6), k
+        assert 25 - net.thr(0) == pytest.approx(20 * DIS ** k, abs=1e-9), k
+        prev = net.thr(0)
+    for u in range(1, 6):  # a stable winner's neighbours do not move (step 9)
+        np.testing.assert_array_equal(net.pos(u), before[u])
+    # the winner moves with η_stable · f_b
+    assert net.pos(0)[0] != before[0][0]
+
+
+def test_a_non_stable_winner_moves_its_neighbours_with_eta_n():
+    net = _oct(S.DISK, S.DISK, thr=5.0)
+    st = net.st["state"][:6].copy()
+    st[1] = S.CONNECTED  # the winner stays DISK
+    net.set_states(st)
+    x = net.pos(0) + [0.5, 0.0, 0.0]
+    before = [net.pos(u) for u in range(6)]
+    net.signal(x)
+    assert S(net.state(0)) == S.DISK
+    p = net.params
+    fb = net.firing(0)
+    np.testing.assert_allclose(net.pos(0), before[0] + p.eta_b * fb * (x - before[0]))
+    for u in (1, 2, 3, 4):
+        np.testing.assert_allclose(net.pos(u), before[u] + p.eta_n * net.firing(u)
+                                   * (x - before[u]), rtol=1e-12)
+    np.testing.assert_array_equal(net.pos(5), before[5])  # not a neighbour of 0
+
+
+def _half_disk_net(params, thr0=5.0):
+    P, E = _star(4)
+    net = Net(P, E + [(1, 2), (2, 3), (3, 4)], params=params, thr=thr0)  # a path: half-disk
+    net.set_states([S.HALF_DISK] + [S.CONNECTED] * 4)  # neighbours not regular: stays
+    return net
+
+
+@pytest.mark.parametrize("recovery, adapt_half, expected", [
+    ("regular", False, 25 - 20 * DIS),   # [P09]: every regular winner recovers
+    ("disk", False, 5.0),                     # [JS]: only disk / patch
+    ("regular", True, 0.5 + 4.5 * HAB),  # adapt_half_disk: habituates instead
+    ("disk", True, 0.5 + 4.5 * HAB),
+])
+def test_threshold_recovery_and_adapt_half_disk_on_a_half_disk_winner(recovery, adapt_half,
+                                                                     expected):
+    p = SOAMParams(inactivity_limit=0, threshold_recovery=recovery, adapt_half_disk=adapt_half)
+    net = _half_disk_net(p)
+    net.signal([0, 0, 0])
+    assert S(net.state(0)) == S.HALF_DISK
+    assert net.thr(0) == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("recovery", ["regular", "disk"])
+def test_a_patch_winner_recovers_under_either_recovery_rule(recovery):
+    net = _oct(S.PATCH, S.PATCH, thr=5.0,
+               params=SOAMParams(inactivity_limit=0, threshold_recovery=recovery))
+    net.signal(net.pos(0))
+    assert net.thr(0) == pytest.approx(25 - 20 * DIS, abs=1e-9)
+
+
+@pytest.mark.parametrize("adapt, expected", [(False, 25.0), (True, 0.5 + 24.5 * HAB)])
+def test_adapt_connected(adapt, expected):
+    P, E = _star(4)  # no edges among the neighbours: the link is NONE
+    net = Net(P, E, params=SOAMParams(inactivity_limit=0, adapt_connected=adapt))
+    net.set_states([S.CONNECTED] + [S.HABITUATED] * 4)
+    net.signal([0, 0, 0])
+    assert S(net.state(0)) == S.CONNECTED
+    assert net.thr(0) == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("c_loc, spacing, expected", [
+    (0.0, 10.0, 0.5 + 1.5 * HAB),  # off: the plain decay
+    (0.5, 10.0, 5.0),                    # floor c_loc · spacing
+    (1.0, 100.0, 12.5),                  # the floor is capped at R / 2
+    (0.5, 1.0, 0.5 + 1.5 * HAB),    # a floor below the value does nothing
+])
+def test_r_min_local_floors_the_threshold(c_loc, spacing, expected):
+    net = _singular_net(SOAMParams(inactivity_limit=0, r_min_local=c_loc), thr0=2.0)
+    net.signal([0, 0, 0], spacing=spacing)
+    assert net.thr(0) == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("c_lfs, lfs, expected", [
+    (0.0, 3.0, 25 - 5 * DIS),   # off
+    (2.0, 3.0, 6.0),                 # capped at c_lfs · lfs
+    (2.0, 0.1, 0.5),                 # but never below r_min
+    (2.0, np.inf, 25 - 5 * DIS),
+])
+def test_lfs_factor_caps_the_threshold(c_lfs, lfs, expected):
+    net = _oct(S.PATCH, S.PATCH, thr=20.0, params=SOAMParams(inactivity_limit=0,
+                                                             lfs_factor=c_lfs))
+    net.signal(net.pos(0), lfs=lfs)
+    assert net.thr(0) == pytest.approx(expected, abs=1e-9)
+
+
+# ------------------------------------------------------------------ step 10 and stable states
+def test_convergence_hold_counts_signals_with_every_unit_stable():
+    for hold in (0, 5):
+        net = _oct(S.PATCH, S.PATCH, params=SOAMParams(inactivity_limit=0,
+                                                       convergence_hold=hold))
+        x = net.pos(0)
+        net.signal(x)
+        assert net.m.converged_ == (hold == 0)
+        assert net.m.first_convergence_ == 1
+        for k in range(2, 8):
+            net.signal(x)
+            assert net.m.converged_ == (k - 1 >= hold), (hold, k)
+        # a run that stops on convergence stops once the hold is over
+        net = _oct(S.PATCH, S.PATCH, params=SOAMParams(inactivity_limit=0,
+                                                       convergence_hold=hold))
+        net.m.partial_fit(np.tile(x, (50, 1)), stop_on_convergence=True)
+        assert net.m.n_signals_ == hold + 1
+
+
+def _hex_disk(params):
+    """A hexagonal fan: centre 0 PATCH (its link a 6-cycle), rim units BOUNDARY."""
+    a = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    P = np.vstack([[0.0, 0, 0], np.c_[10 * np.cos(a), 10 * np.sin(a), np.zeros(6)]])
+    E = [(0, i) for i in range(1, 7)] + [(i, i % 6 + 1) for i in range(1, 7)]
+    net = Net(P, E, params=params)
+    net.set_states([S.PATCH] + [S.BOUNDARY] * 6)
+    return net
+
+
+@pytest.mark.parametrize("bstable", [False, True])
+def test_boundary_stable_counts_for_convergence_and_verification(bstable):
+    from soam_core.runner import finish
+    from soam_core.sources import PointSetSource
+
+    p = SOAMParams(inactivity_limit=0, boundary_stable=bstable)
+    net = _hex_disk(p)
+    net.signal([0, 0, 0])
+    assert S(net.state(0)) == S.PATCH
+    assert net.m.converged_ == bstable
+    res = finish(net.m, PointSetSource(net.st["pos"][:7], normalise=False), p)
+    assert res.verified == bstable and res.converged == bstable
+    assert res.topology.euler == 1 and not res.topology.closed
+
+
+@pytest.mark.parametrize("bstable", [False, True])
+def test_boundary_stable_winner_keeps_its_neighbours_still(bstable):
+    p = SOAMParams(inactivity_limit=0, boundary_stable=bstable)
+    net = _hex_disk(p)
+    x = net.pos(1) + [0.0, 0.5, 0]  # rim unit 1 wins: link 6-0-2, a path
+    before = [net.pos(u) for u in range(7)]
+    net.signal(x)
+    assert S(net.state(1)) == S.BOUNDARY
+    moved = [not np.array_equal(net.pos(u), before[u]) for u in (0, 2, 6)]
+    assert moved == [not bstable] * 3
+    eta = p.eta_stable if bstable else p.eta_b
+    np.testing.assert_allclose(net.pos(1), before[1] + eta * net.firing(1) * (x - before[1]))
+
+
+def test_finish_re_evaluates_every_link_from_scratch():
+    """Stored states all PATCH, but one edge of the octahedron removed by hand:
+    the network counts as converged, and only the from-scratch re-check sees that
+    four links are no longer cycles."""
+    from soam_core.runner import finish
+    from soam_core.sources import PointSetSource
+
+    net = _oct(S.PATCH, S.PATCH)
+    st = net.st
+    K._remove_edge(st["nbr"], st["age"], st["deg"], 1, 2, st["lt"])
+    net.signal(net.pos(3))  # 3's link is still a cycle: it stays PATCH
+    assert net.m.converged_
+    res = finish(net.m, PointSetSource(st["pos"][:6], normalise=False), P0)
+    assert not res.verified and not res.converged
+    lt = res.link_types
+    assert list(lt == K.LINK_SPHERE) == [False, False, False, True, True, False]
+
+
+# ------------------------------------------------------------------ normal-aware competition
+@pytest.mark.parametrize("c_n, winner", [(-1.0, 0), (-0.5, 1), (0.9, 1)])
+def test_normal_min_cos_keeps_opposite_facing_units_out(c_n, winner):
+    p = SOAMParams(inactivity_limit=0, normal_min_cos=c_n)
+    net = Net([[0, 0, 0], [3, 0, 0], [6, 0, 0], [0, 0, 60]], [(0, 3), (1, 2)], params=p)
+    st = net.st
+    u1 = np.array([0, 0.3, np.sqrt(1 - 0.09)])  # cos 0.954 with the signal's normal
+    st["unrm"][:4] = [[0, 0, -1], u1, [0, 0, 1], [0, 0, 1]]  # 0 faces the other way
+    n = np.array([0.0, 0, 1])
+    net.signal([0.5, 0, 0], normals=n)
+    assert st["last_win"][winner] == 1 and st["last_win"][1 - winner] == 0
+    if c_n > -1:  # the winner's normal follows its signals' (running mean, 0.2)
+        np.testing.assert_allclose(st["unrm"][winner], u1 + 0.2 * (n - u1))
+    else:
+        np.testing.assert_allclose(st["unrm"][0], [0, 0, -1])  # off: not tracked
