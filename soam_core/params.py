@@ -140,6 +140,14 @@ class SOAMParams:
             v = getattr(self, f.name)
             md = f.metadata
             if "choices" in md:
+                if isinstance(md["choices"][0], bool):  # a switch: true or false, not 1 or 0
+                    if getattr(v, "dtype", None) is not None and v.dtype.kind == "b" \
+                            and v.ndim == 0:  # numpy's
+                        v = bool(v)
+                        object.__setattr__(self, f.name, v)
+                    if not isinstance(v, bool):
+                        raise ParameterError(f"{f.name} = {v!r} is not a boolean "
+                                             "(true or false)")
                 if v not in md["choices"]:
                     raise ParameterError(
                         f"{f.name} = {v!r} is not one of {', '.join(map(repr, md['choices']))}")
@@ -206,16 +214,31 @@ class SOAMParams:
 
     @classmethod
     def from_json(cls, path) -> "SOAMParams":
-        with open(path, encoding="utf-8") as fh:
-            try:
+        """Read a JSON object of parameters (or ``{"params": {...}}``, as in a run
+        report; a ``"preset"`` key names the base).  Any problem is a
+        :class:`ParameterError` whose message starts with the file's name."""
+        try:
+            with open(path, encoding="utf-8") as fh:
                 data = json.load(fh)
-            except json.JSONDecodeError as e:
-                raise ParameterError(f"{path}: line {e.lineno}: not valid JSON ({e.msg})") from None
+        except json.JSONDecodeError as e:
+            raise ParameterError(f"{path}: line {e.lineno}: not valid JSON ({e.msg})") from None
+        except FileNotFoundError:
+            raise ParameterError(f"{path}: no such file") from None
+        except IsADirectoryError:
+            raise ParameterError(f"{path}: is a folder, not a JSON file") from None
+        except (OSError, UnicodeDecodeError) as e:
+            why = getattr(e, "strerror", None) or str(e)
+            raise ParameterError(f"{path}: cannot read the file ({why})") from None
         if not isinstance(data, dict):
             raise ParameterError(f"{path}: expected a JSON object of parameters")
         data = data.get("params", data)
-        name = data.pop("preset", None) if isinstance(data, dict) else None
-        return cls.from_dict(data, base=preset(name) if name else None)
+        if not isinstance(data, dict):
+            raise ParameterError(f"{path}: \"params\" must be a JSON object of parameters")
+        try:
+            name = data.pop("preset", None)
+            return cls.from_dict(data, base=preset(name) if name else None)
+        except (ParameterError, TypeError) as e:
+            raise ParameterError(f"{path}: {e}") from None
 
 
 #: The presets (spec §9.2).  "default" converges on the sample meshes.
