@@ -11,11 +11,7 @@ from scipy.spatial import cKDTree
 from soam_core import UnitState, load_input, run
 from soam_core.params import preset
 
-MESHES = ["torus", "eight", "spot", "kitten", "genus3", "fertility", "bunny", "botijo",
-          pytest.param("boot", marks=pytest.mark.xfail(
-              reason="known open problem (issue 2): in the boot's lace region (straps 1-2 "
-                     "units thick, sharp creases) the vertex sample is too sparse and the default "
-                     "run keeps holes and flickering singular units", strict=True))]
+MESHES = ["torus", "eight", "spot", "kitten", "genus3", "fertility", "bunny", "botijo"]
 
 
 def _check_homeomorphic(result, source):
@@ -54,11 +50,20 @@ def test_curves_close_with_degree_two(shape):
     assert np.all(deg == 2)
 
 
-def test_helix_as_a_surface_is_not_a_curve():
-    # [P09] Fig. 1: told k = 2, the same sample is treated as a surface
+def test_helix_as_a_surface_never_converges():
+    """[P09] Fig. 1: told k = 2, the curve's network is a cycle whose units each
+    see two unconnected neighbours: every unit stays CONNECTED (a hole, for a
+    surface), there is no triangle, and the run reports persistent holes."""
     src = load_input("helix")
     r = run(src, preset("default").replace(dim=2), seed=1, max_signals=200_000)
-    assert r.snapshot.triangles.shape[0] > 0 or not r.converged
+    snap = r.snapshot
+    assert not r.converged and len(snap.triangles) == 0
+    assert np.all(snap.states == UnitState.CONNECTED)
+    deg = np.bincount(snap.edges.ravel(), minlength=snap.n_units)
+    assert np.all(deg == 2) and len(snap.edges) == snap.n_units  # one cycle
+    assert r.topology.n_components == 1
+    assert r.diagnosis["symptom"] == "a" and r.diagnosis["where"]["units"] == snap.n_units
+    assert "remedy" not in r.diagnosis  # fresh samples: not a matter of density
 
 
 def test_klein_bottle_in_r3_does_not_converge():
@@ -84,6 +89,20 @@ def test_sample_meshes(mesh, data_dir):
     src = load_input(str(data_dir / f"{mesh}.ply"))
     r = run(src, preset("default"), seed=1, max_signals=20_000_000)
     _check_homeomorphic(r, src)
+
+
+@pytest.mark.slow
+def test_boot_keeps_singular_units(data_dir):
+    """Known open problem (issue 2): in the boot's lace region (straps 1-2 units
+    thick, sharp creases) the default run keeps holes and flickering singular
+    units.  What fails must be that, not a crash: no convergence, symptom (b)."""
+    src = load_input(str(data_dir / "boot.ply"))
+    r = run(src, preset("default"), seed=1, max_signals=20_000_000)
+    rep = r.report()
+    assert not rep["converged"] and rep["homeomorphic"] is False
+    assert rep["diagnosis"]["symptom"] == "b", rep["diagnosis"]["explanation"]
+    assert rep["counts"]["singular"] >= 3
+    assert rep["diagnosis"]["where"]["units"] == rep["counts"]["singular"]
 
 
 @pytest.mark.parametrize("n_points", [3000, 10000])

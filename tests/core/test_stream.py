@@ -27,9 +27,7 @@ def test_yields_immutable_snapshots_every_batch(torus):
     assert all(isinstance(s, Snapshot) for s in snaps)
     sig = [s.signals for s in snaps]
     # the first two signals of a fresh network seed its two units, not counted as ticks
-    assert sig[0] in (498, 500)
-    assert all(b - a == 500 for a, b in zip(sig[:-2], sig[1:-1]))
-    assert sig[-1] == 5000
+    assert sig == [498 + 500 * k for k in range(10)] + [5000]
     with pytest.raises(ValueError):
         snaps[-1].positions[0, 0] = 1.0  # read-only
 
@@ -124,4 +122,4 @@ def test_ready_gives_back_pressure(torus):
     s = next(gen)
     gen.close()
     assert state["calls"] == 5
-    assert s.signals >= 5 * 100 - 2
+    assert s.signals == 5 * 100 - 2  # five batches ran before the first snapshot

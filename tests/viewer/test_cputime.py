@@ -5,10 +5,18 @@ import time
 
 import pytest
 
-from soam_viewer._cputime import DrawClock
+from soam_viewer._cputime import DrawClock, _read_ns
 from soam_viewer.controller import MAX_SPEED
 
 from viewer_helpers import frame_of
+
+
+def _comm(tid: str) -> str:
+    try:
+        with open(f"/proc/self/task/{tid}/comm") as fh:
+            return fh.read()
+    except OSError:
+        return ""
 
 
 def _llvmpipe_threads() -> int:
@@ -31,7 +39,11 @@ def test_draw_clock_includes_the_gui_thread_and_never_runs_back():
     t1 = time.thread_time()
     b = c.clock()
     assert b - a >= t1 - t0 - 1e-3  # at least the GUI thread's own CPU time
-    assert c.gl_threads_time() >= 0.0
+    # the rasterizer's share is what /proc says its threads used (none yet: 0.0)
+    tids = [t for t in os.listdir("/proc/self/task") if _comm(t).startswith("llvmpipe")]
+    assert c.gl_threads_time() == pytest.approx(sum(_read_ns(t) for t in tids), abs=0.05)
+    if not tids:
+        assert c.gl_threads_time() == 0.0
 
 
 @pytest.mark.gui

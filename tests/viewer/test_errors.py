@@ -56,9 +56,11 @@ def test_failed_export_shows_error(make_window, qtbot, tmp_path):
     w = make_window(None, speed=200)
     qtbot.waitUntil(lambda: w.scene.frame is not None, timeout=20000)
     missing = tmp_path / "no_such_dir" / "net.ply"
-    w._on_save_network_triggered.__wrapped__  # the action handler is guarded
     guarded = type(w)._on_save_network_triggered
     w._ask_save = lambda *a: str(missing)
+    # the action handler is guarded: unguarded, the same call raises
+    with pytest.raises(Exception, match="no_such_dir"):
+        guarded.__wrapped__(w)
     guarded(w)
     assert w.errors and "no_such_dir" in w.errors[-1]
     assert not missing.parent.exists()

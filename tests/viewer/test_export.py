@@ -105,7 +105,7 @@ def test_save_network_ply_obj_vtp(make_window, qtbot, tmp_path):
     m = pv.read(tmp_path / "net.vtp")
     assert m.n_points == s.n_units
     assert set(np.unique(m.point_data["state"])) == {int(sc.UnitState.PATCH)}
-    assert m.n_lines == len(s.edges) or m.n_cells >= len(s.triangles)
+    assert m.n_lines == len(s.edges) and m.n_cells == len(s.edges) + len(s.triangles)
     assert (tmp_path / "net.obj").read_text().count("\nf ") == len(s.triangles)
 
 

@@ -87,6 +87,7 @@ def test_gui_stays_responsive_while_running_flat_out(make_window, qtbot):
                     timeout=30000)
     lat = []
     box = w.layer_boxes["edges"]
+    s0 = frame_of(w).snapshot.signals
     for _ in range(8):
         t0 = time.perf_counter()
         qtbot.mouseClick(box, QtCore.Qt.LeftButton)
@@ -97,7 +98,9 @@ def test_gui_stays_responsive_while_running_flat_out(make_window, qtbot):
         qtbot.waitUntil(lambda: bool(fired), timeout=2000)
         lat.append(fired[0] - t0)
         qtbot.wait(30)
-    assert w.controller.playing or w.controller.result is not None
+    # the core ran flat out all along (R = 8 is far from converging)
+    assert w.controller.playing and w.controller.result is None
+    assert frame_of(w).snapshot.signals > s0
     assert np.median(lat) < 0.1, lat
     assert box.isChecked() == w.settings.show_edges
 
