@@ -97,8 +97,18 @@ def test_load_input_kinds(tmp_path, data_dir):
     for name in ("c.npy", "c.csv", "c.xyz"):
         s = load_input(str(tmp_path / name))
         assert s.n_points == 200 and s.reference is None
+        # rescaled as in the paper: the bounding box's major side is 256, its corner at 0
+        side = (pts.max(0) - pts.min(0)).max()
+        assert s.scale == pytest.approx(256 / side, rel=1e-9)
+        np.testing.assert_allclose(s.offset, pts.min(0), atol=1e-9)
+        np.testing.assert_allclose(s.points, (pts - pts.min(0)) * 256 / side, atol=1e-6)
+        assert (s.points.max(0) - s.points.min(0)).max() == pytest.approx(256, abs=1e-6)
+        np.testing.assert_allclose(s.points.min(0), 0, atol=1e-6)
+        # sample() draws the points themselves, seeded
         X, L = s.sample(10, np.random.default_rng(0))
-        assert X.shape == (10, 3) and X.min() >= 0 and X.max() <= 256 + 1e-9
+        idx = np.random.default_rng(0).integers(0, 200, size=10)
+        np.testing.assert_array_equal(X, s.points[idx])
+        assert np.all(np.isinf(L))
     m = load_input(str(data_dir / "torus.ply"))
     assert m.reference.euler == 0 and m.reference.orientable and m.reference.genus == 1
     surf = load_input(str(data_dir / "torus.ply"), sampling="surface")
