@@ -190,3 +190,53 @@ def test_shape_sampling_is_seeded():
     c, _ = src.sample(1000, np.random.default_rng(6))
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, c)
+
+
+def test_mesh_surface_samples_are_uniform_by_area():
+    """Two triangles of areas 1 and 3: a quarter of the samples on the first, and
+    within a triangle uniform (a quarter of them nearer than halfway to vertex 0)."""
+    from soam_core.sources import MeshSource
+
+    V = np.array([[0, 0, 0], [2, 0, 0], [0, 1, 0], [4, 0, 0], [4, 3, 0]], float)
+    F = np.array([[0, 1, 2], [1, 3, 4]])
+    src = MeshSource(V, F, sampling="surface")
+    X, L, tri, w = src._surface(200_000, np.random.default_rng(0))
+    assert np.mean(tri[:, 0] == 0) == pytest.approx(0.25, abs=0.005)
+    assert np.mean(w[:, 0] > 0.5) == pytest.approx(0.25, abs=0.005)
+    np.testing.assert_allclose(w.sum(1), 1.0)
+    assert np.all(w >= 0)
+    on_first = tri[:, 0] == 0
+    P = X[on_first] / src.scale + src.offset
+    assert np.all(P[:, 0] / 2 + P[:, 1] <= 1 + 1e-9) and np.all(P[:, 2] == 0)
+    assert src.spacing is None and np.all(np.isinf(L))
+
+
+def test_local_spacing_is_the_radius_of_the_six_nearest_samples():
+    x = np.arange(40.0)
+    src = PointSetSource(np.c_[x, np.zeros(40), 0.5 * np.sin(x)], normalise=False,
+                         dim_hint=1)
+    P = src.points
+    for i in (10, 20, 30):
+        d = np.sort(np.linalg.norm(P - P[i], axis=1))
+        assert src.local_spacing[i] == pytest.approx(d[6])  # d[0] is the point itself
+    assert src.spacing == pytest.approx(np.median(
+        np.sort(np.linalg.norm(P[:, None] - P[None], axis=2), axis=1)[:, 1]))
+
+
+@pytest.mark.parametrize("kw, fragment", [
+    ({"r_min": 25.0}, "smaller than R"),
+    ({"T_age": 2.5}, "must be an integer"),
+    ({"R": 0.0}, "outside (0.0"),
+    ({"eta_b": 1.5}, "outside [0.0, 1.0]"),
+    ({"tau_f": 1.2, "alpha_h": 1.3}, "smaller than τ_f"),
+    ({"aging_exemption": "sometimes"}, "is not one of"),
+    ({"R": float("nan")}, "not finite"),
+])
+def test_parameter_validation(kw, fragment):
+    from soam_core.params import ParameterError
+
+    with pytest.raises(ParameterError) as e:
+        SOAMParams(**kw)
+    assert fragment in str(e.value)
+    assert SOAMParams(r_min=24.9).r_min == 24.9 and SOAMParams(T_age=3.0).T_age == 3
+    assert type(SOAMParams(T_age=3.0).T_age) is int
