@@ -93,6 +93,16 @@ def test_aging_drops_old_edges_and_isolated_units_unless_exempt(winner, exemptio
         assert net.alive(2) and net.m.n_units_ == 3
 
 
+def test_an_edge_at_age_T_age_is_kept_and_dropped_only_above_it():
+    p = SOAMParams(inactivity_limit=0, T_age=30)
+    net = Net([[0, 0, 0], [10, 0, 0], [0, 50, 0]], [(0, 2)], states=S.HABITUATED, params=p)
+    net.set_age(0, 2, 29)
+    net.signal([0, 0, 0])
+    assert net.edges() == [(0, 1), (0, 2)] and net.age(0, 2) == 30
+    net.signal([0, 0, 0])
+    assert net.edges() == [(0, 1)] and not net.alive(2)
+
+
 def test_inactivity_reaper_removes_a_component_that_never_wins():
     """Units 2-3 form their own component and never win; aging cannot touch their
     edge (only a winner's edges age), so only the reaper can remove them."""
