@@ -4,7 +4,8 @@ Each entry of ``MUTANTS`` is one planted fault: (id, file under soam_core/,
 the exact original snippet, the mutated snippet, what the fault means).  For
 each, a temporary copy of the project (soam_core/, tests/, pyproject.toml) gets
 that one change, and ``pytest tests/core -m "not slow" -x`` runs against the
-copy.  A failing suite *kills* the mutant; a passing one lets it *survive*.
+copy (less the timing-bound ``FLAKY`` tests).  A failing suite *kills* the
+mutant; a passing one lets it *survive*.
 The working tree is never touched.
 
     .venv/bin/python tools/mutation_check.py            # every mutant
@@ -37,6 +38,11 @@ ROOT = Path(__file__).resolve().parents[1]
 ORDER = ["test_kernel_step.py", "test_topology.py", "test_predicates.py", "test_options.py",
          "test_cli.py", "test_dynamics.py", "test_inputs.py", "test_stream.py",
          "test_network_export.py", "test_reconstruction.py", "test_bench.py"]
+
+# Left out: it waits at most 60 s for a bench subprocess's first job, which a
+# loaded 2-core machine (or a cold compile) can exceed; it tests Ctrl-C, not the
+# algorithm.
+FLAKY = ["tests/core/test_bench.py::test_ctrl_c_keeps_the_finished_jobs"]
 
 K, T, R, P, S, C = ("_kernels.py", "topology.py", "runner.py", "params.py", "sources.py",
                     "cli.py")
@@ -126,8 +132,11 @@ MUTANTS = [
     ("T4", T, "want = -sign[t] * direction[s] * direction[s2]",
      "want = sign[t] * direction[s] * direction[s2]",
      "orientation propagation with the wrong sign"),
-    ("T5", T, "                    closed_ok[label[x[0]]] = False", "                    pass",
-     "an edge on no triangle does not open a surface"),
+    # (Not "an edge on no triangle does not open a surface": that branch of
+    # analyse() is redundant, the vertex-fan check already catches every such edge.)
+    ("T5", T, "                orient_ok[label[t[tcomp == k][0, 0]]] = False",
+     "                orient_ok[:] = False",
+     "one non-orientable component makes every component non-orientable"),
     # ---- runner
     ("R2", R, "    elif sing or conn:", "    elif False:",
      "a run stopped while changing is diagnosed 'none' instead of 'transient'"),
@@ -188,6 +197,8 @@ def _pytest(work: Path, cache: Path, files: list[str], timeout: float,
                PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", *files, "-m", "not slow", "-q", "-p",
            "no:cacheprovider", "--no-header"]
+    for t in FLAKY:
+        cmd += ["--deselect", t]
     if stop_first:
         cmd.append("-x")
     t0 = time.monotonic()
