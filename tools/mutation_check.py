@@ -118,7 +118,8 @@ MUTANTS = [
      "convergence_hold ignored"),
     ("K17", K, " and cnt[C_NALIVE] < maxunits:", ":", "max_units ignored"),
     ("K18", K, "(adapt_conn != 0 and ns == CONNECTED)", "(False)", "adapt_connected ignored"),
-    ("K19", K, "        if base != SINGULAR:\n            return CONNECTED\n        return SINGULAR",
+    ("K19", K,
+     "        if base != SINGULAR:\n            return CONNECTED\n        return SINGULAR",
      "        return base",
      "a singular winner jumps straight to its link's state (two transitions in one)"),
     ("K20", K, "            if n == 3:\n                return LINK_CUSP",
@@ -252,8 +253,9 @@ def main(argv=None) -> int:
         cache0 = base / "cache0"
         files = _test_files(work)
         env = dict(os.environ, PYTHONPATH=str(work))
-        where = subprocess.run([sys.executable, "-c", "import soam_core; print(soam_core.__file__)"],
-                               cwd=work, env=env, capture_output=True, text=True).stdout.strip()
+        probe = "import soam_core; print(soam_core.__file__)"
+        where = subprocess.run([sys.executable, "-c", probe], cwd=work, env=env,
+                               capture_output=True, text=True).stdout.strip()
         if not where.startswith(str(work)):
             print(f"mutation_check: the copy is not the package imported ({where})",
                   file=sys.stderr)
