@@ -1,28 +1,35 @@
 """The ``soam`` command line: headless runs, the built-in shapes, batch benchmarks.
 
     soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--max-signals N]
-                   [--sampling vertices|surface] [--out FILE] [--report FILE.json]
+                   [--sampling vertices|surface|cloud] [--open] [--out FILE] [--report FILE.json]
+    soam track INPUT... | --morph NAME [--signals-per-frame N] [--out DIR]
     soam shapes
     soam bench INPUTS... (see ``soam bench --help``)
 
 Exit status of ``run``: 0 converged, 1 the signal budget ran out first,
-2 bad input or bad usage.
+2 bad input or bad usage, 130 interrupted (SIGINT/SIGTERM: the network so far
+is still evaluated and written, and checkpointed with ``--checkpoint``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import time
+from pathlib import Path
 
 from .export import ExportError, atomic_write_text
-from .io import InputError, check_dim, load_input
+from .io import SAMPLINGS, InputError, check_dim, load_input
 from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 from .states import STATE_NAMES
 
-EXIT_CONVERGED, EXIT_BUDGET, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_CONVERGED, EXIT_BUDGET, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+DEFAULT_MAX_SIGNALS = 5_000_000
+DEFAULT_CHECKPOINT_EVERY = 10_000_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -79,41 +86,284 @@ class _Progress:
             self.stream.flush()
 
 
-def cmd_run(args) -> int:
-    from .runner import run
+class _Interrupts:
+    """SIGINT and SIGTERM during a run: the first asks the run to stop after its batch
+    (it then saves what it has); later ones are noted and deferred, so no write is cut."""
 
-    # the local feature size estimate is costly on big meshes: only when asked for
-    want_lfs = _build_params(args, 2).lfs_factor > 0
-    source = load_input(args.input, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
-    params = _build_params(args, source.dim_hint)
-    check_dim(source, params.dim, args.input)
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+        self.count = 0
+        self._old = {}
+
+    def __call__(self) -> bool:  # the run's stop() test
+        return self.count > 0
+
+    def _handle(self, signum, frame):
+        self.count += 1
+        clear = "\r\033[K" if self.stream.isatty() else ""
+        if self.count == 1:
+            self.stream.write(f"{clear}soam: interrupted: stopping after this batch and "
+                              "saving the result\n")
+        elif self.count == 2:
+            self.stream.write(f"{clear}soam: still saving the result; it stops when done\n")
+        self.stream.flush()
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+        return False
+
+
+def _resume(args):
+    """The run state a ``--resume`` checkpoint holds, with the command line's additions."""
+    from .checkpoint import load_checkpoint
+
+    state, header = load_checkpoint(args.resume, input_override=args.input)
+    ident = header["input"]
+    fixed = []
+    if args.params or args.set or args.preset != "default":
+        fixed.append("--preset/--params/--set")
+    if args.seed not in (0, state.seed):
+        fixed.append("--seed")
+    if args.sampling not in ("vertices", ident.get("sampling")):
+        fixed.append("--sampling")
+    if args.dim not in (None, state.params.dim):
+        fixed.append("--dim")
+    if fixed:
+        raise ParameterError(f"{args.resume}: {', '.join(fixed)} cannot change a checkpointed "
+                             "run (--resume takes its settings from the checkpoint)")
+    if args.input and ident.get("kind") == "file":
+        ident = dict(ident, path=str(Path(args.input).resolve()))
+    if args.max_signals is not None:
+        state.max_signals = args.max_signals
+    extra = header.get("extra", {})
+    args.out = args.out or extra.get("out")
+    args.report = args.report or extra.get("report")
+    args.checkpoint = args.checkpoint or str(args.resume)
+    args.checkpoint_every = args.checkpoint_every or extra.get("checkpoint_every")
+    return state, ident
+
+
+def cmd_run(args) -> int:
+    from .checkpoint import input_identity, save_checkpoint
+    from .runner import advance, finish_run, start_run
+
+    if args.resume:
+        state, ident = _resume(args)
+    else:
+        if not args.input:
+            raise ParameterError("run: give INPUT (a file or a built-in shape), or --resume "
+                                 "CHECKPOINT")
+        # the local feature size estimate is costly on big meshes: only when asked for
+        want_lfs = _build_params(args, 2).lfs_factor > 0
+        source = load_input(args.input, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+        params = _build_params(args, source.dim_hint)
+        check_dim(source, params.dim, args.input)
+        ident = None
+        if args.checkpoint:
+            ident = input_identity(args.input, sampling=args.sampling, dim=args.dim,
+                                   lfs=want_lfs)
+        max_signals = DEFAULT_MAX_SIGNALS if args.max_signals is None else args.max_signals
+        state = start_run(source, params, seed=args.seed, max_signals=max_signals,
+                          has_boundary=True if args.open else None)
+    every = args.checkpoint_every or DEFAULT_CHECKPOINT_EVERY
+    if every < 1:
+        raise ParameterError(f"--checkpoint-every: must be at least 1, got {every}")
+    extra = {"out": args.out and str(Path(args.out).resolve()),
+             "report": args.report and str(Path(args.report).resolve()),
+             "checkpoint_every": every}
+    if args.checkpoint and not Path(args.checkpoint).resolve().parent.is_dir():
+        raise ExportError(f"{args.checkpoint}: folder {Path(args.checkpoint).parent} does not "
+                          "exist")
+    saved = [state.signals]  # signals at the last checkpoint written (or resumed from)
+    failed = []  # a checkpoint that could not be written: the run goes on, and says so
+
+    def checkpoint(st, force=False):
+        if args.checkpoint and (force or st.signals >= (saved[0] // every + 1) * every) \
+                and (st.signals != saved[0] or not Path(args.checkpoint).exists()):
+            try:
+                save_checkpoint(args.checkpoint, st, ident, extra)
+            except ExportError as e:
+                print(f"soam: warning: checkpoint not written: {e}", file=sys.stderr)
+                failed.append(e)
+                return
+            failed.clear()
+            saved[0] = st.signals
+
     progress = _Progress()
-    try:
-        result = run(source, params, seed=args.seed, max_signals=args.max_signals,
-                     progress=progress)
-    finally:
-        progress.close()
-    report = result.report()
-    if args.out:
-        result.save_network(args.out)
-        report["output"] = str(args.out)
-    if args.report:
-        atomic_write_text(args.report, json.dumps(report, indent=2) + "\n")
-    print(result.verdict())
-    if not result.converged and result.diagnosis:
-        d = result.diagnosis
-        print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "
-              f"{d['where']['centroid']})")
-        if d.get("remedy"):
-            print(f"  try: {d['remedy']}")
+    with _Interrupts() as interrupts:
+        try:
+            advance(state, progress=progress, stop=interrupts, after_batch=checkpoint)
+        finally:
+            progress.close()
+        if state.signals == 0:  # stopped before the first batch: nothing to keep
+            print("soam: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        checkpoint(state, force=True)  # at the end, and on an interrupt
+        result = finish_run(state)
+        report = result.report()
+        if args.out:
+            result.save_network(args.out)
+            report["output"] = str(args.out)
+        if args.checkpoint:
+            report["checkpoint"] = str(args.checkpoint)
+        if args.report:
+            atomic_write_text(args.report, json.dumps(report, indent=2) + "\n")
+        print(result.verdict())
+        if not result.converged and result.diagnosis:
+            d = result.diagnosis
+            print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "
+                  f"{d['where']['centroid']})")
+            if d.get("remedy"):
+                print(f"  try: {d['remedy']}")
+        if result.interrupted and args.checkpoint:
+            print(f"  continue with: soam run --resume {args.checkpoint}")
+        sys.stdout.flush()
+    if failed:  # the last checkpoint failed: the result is written, the checkpoint is not
+        raise failed[-1]
+    if interrupts.count:
+        return EXIT_INTERRUPTED
     return EXIT_CONVERGED if result.converged else EXIT_BUDGET
+
+
+def _track_source(args):
+    from .tracking import MORPHS, load_sequence, make_morph
+
+    inputs = list(args.input or [])
+    if args.morph is None:
+        if not inputs:
+            raise ParameterError("track: give INPUT... (a folder, a glob or files: the frames) "
+                                 f"or --morph NAME ({', '.join(MORPHS)})")
+        want_lfs = _build_params(args, 2).lfs_factor > 0
+        return load_sequence(inputs, sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+    if args.morph not in MORPHS:
+        raise ParameterError(f"--morph: unknown morph {args.morph!r}; use one of "
+                             f"{', '.join(MORPHS)}")
+    if MORPHS[args.morph].needs_input:
+        if len(inputs) != 1:
+            raise ParameterError(f"--morph {args.morph}: give exactly one INPUT to move "
+                                 f"(got {len(inputs)})")
+        want_lfs = _build_params(args, 2).lfs_factor > 0
+        base = load_input(inputs[0], sampling=args.sampling, dim=args.dim, lfs=want_lfs)
+        return make_morph(args.morph, base, frames=args.frames, step=args.step, turn=args.turn)
+    if inputs:
+        raise ParameterError(f"--morph {args.morph}: takes no INPUT (it makes its own frames)")
+    return make_morph(args.morph, frames=args.frames)
+
+
+class _TrackProgress(_Progress):
+    def __init__(self, n_frames, stream=sys.stderr):
+        super().__init__(stream)
+        self.n_frames = n_frames
+
+    def __call__(self, model, elapsed, frame, info):
+        if not self.tty:
+            return
+        now = time.perf_counter()
+        if now - self.last < self.every:
+            return
+        self.last = now
+        c = model.counts_
+        states = " ".join(f"{n}:{int(c[i])}" for i, n in enumerate(self.SHORT) if c[i])
+        done = "" if info["first"] is None else f"  re-converged after {info['first']:,}"
+        self.stream.write(f"\r\033[Kframe {frame + 1}/{self.n_frames}{done}  "
+                          f"{model.n_signals_:>11,} signals  {model.n_units_:>6} units  {states}")
+        self.stream.flush()
+
+
+TRACK_COLUMNS = ("frame", "name", "time", "start", "signals", "reconverged", "readout_at",
+                 "stable", "units", "euler", "orientable", "components", "genus", "ref_euler",
+                 "ref_orientable", "ref_components", "ref_genus", "homeomorphic",
+                 "unvisited_at_change", "cleared", "reaped", "lag_median", "lag_max", "settled")
+
+
+def _table_csv(rows) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=TRACK_COLUMNS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in TRACK_COLUMNS})
+    return buf.getvalue()
+
+
+def cmd_track(args) -> int:
+    from .tracking import track
+
+    if args.signals_per_frame < 1:
+        raise ParameterError(f"--signals-per-frame: must be at least 1, got "
+                             f"{args.signals_per_frame}")
+    if args.first_frame_signals is not None and args.first_frame_signals < 1:
+        raise ParameterError(f"--first-frame-signals: must be at least 1, got "
+                             f"{args.first_frame_signals}")
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise ExportError(f"{out}: exists and is not a folder")
+        if not out.parent.is_dir():
+            raise ExportError(f"{out}: folder {out.parent} does not exist")
+    source = _track_source(args)
+    params = _build_params(args, source.dim_hint)
+    check_dim(source, params.dim, source.name)
+    progress = _TrackProgress(len(source))
+    first = DEFAULT_MAX_SIGNALS if args.first_frame_signals is None else args.first_frame_signals
+    with _Interrupts() as interrupts:
+        try:
+            res = track(source, params, seed=args.seed, signals_per_frame=args.signals_per_frame,
+                        first_frame_signals=first, reaper=args.reaper, progress=progress,
+                        stop=interrupts)
+        finally:
+            progress.close()
+        if not res.frames:
+            print("soam: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        rows = res.table()
+        print(f"{'frame':>5} {'ref χ':>5} {'ref comp':>8} {'re-converged':>12} {'units':>6} "
+              f"{'χ':>4} {'comp':>4} {'orient':>6} {'lag':>5}  homeomorphic")
+        for r in rows:
+            rc = "-" if r["reconverged"] is None else f"{r['reconverged']:,}"
+            h = {True: "yes", False: "NO", None: "n/a"}[r["homeomorphic"]]
+            print(f"{r['frame']:>5} {str(r['ref_euler']):>5} {str(r['ref_components']):>8} "
+                  f"{rc:>12} {r['units']:>6} {r['euler']:>4} {r['components']:>4} "
+                  f"{'yes' if r['orientable'] else 'no':>6} {r['lag_median']:>5.1f}  {h}"
+                  + ("" if r["stable"] else "  (not stable)"))
+        n_ok = sum(r["reconverged"] is not None for r in rows)
+        n_h = sum(bool(r["homeomorphic"]) for r in rows)
+        if out is not None:
+            try:
+                out.mkdir(exist_ok=True)
+            except OSError as e:
+                raise ExportError(f"{out}: cannot create the folder ({e.strerror})") from None
+            report = res.report()
+            res.final.save_network(out / "network.ply")
+            report["output"] = str(out / "network.ply")
+            atomic_write_text(out / "frames.csv", _table_csv(rows))
+            atomic_write_text(out / "frames.json", json.dumps(report, indent=2) + "\n")
+        print(f"{source.name}: re-converged in {n_ok} of {len(source)} frames, homeomorphic to "
+              f"the frame in {n_h}; {res.final.snapshot.signals:,} signals, "
+              f"{res.final.snapshot.n_units} units at the end"
+              + (f"; written to {out}" if out is not None else ""))
+        sys.stdout.flush()
+    if interrupts.count:
+        return EXIT_INTERRUPTED
+    return EXIT_CONVERGED if res.all_reconverged else EXIT_BUDGET
 
 
 def cmd_shapes(args) -> int:
     width = max(map(len, SHAPES))
     for name, spec in SHAPES.items():
-        kind = "curve" if spec.dim == 1 else "surface"
-        print(f"{name:<{width}}  {kind:<7}  R^{spec.ambient}  {spec.description}")
+        kind = "curve" if spec.dim == 1 else ("open surface" if any(
+            len(x) > 2 and x[2] for x in spec.reference) else "surface")
+        print(f"{name:<{width}}  {kind:<12}  R^{spec.ambient}  {spec.description}")
     return 0
 
 
@@ -125,9 +375,10 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Grow a SOAM on INPUT (a mesh, a point cloud, or a built-in "
                        "shape name) until every unit is stable, then compare its topology "
                        "with the input's.  Exit status 0 converged, 1 budget spent, "
-                       "2 bad input.")
-    r.add_argument("input", metavar="INPUT", help="mesh (.ply .obj .off .stl), point cloud "
-                   "(.xyz .txt .csv .npy) or built-in shape (see 'soam shapes')")
+                       "2 bad input, 130 interrupted (the result so far is still written).")
+    r.add_argument("input", metavar="INPUT", nargs="?", help="mesh (.ply .obj .off .stl), "
+                   "point cloud (.xyz .txt .csv .npy) or built-in shape (see 'soam shapes'); "
+                   "with --resume, only to give the input's new place")
     r.add_argument("--dim", type=int, choices=(1, 2), help="manifold dimension: 1 curve, "
                    "2 surface (default: the input's, 2 for files)")
     r.add_argument("--preset", default="default", choices=tuple(PRESETS),
@@ -136,14 +387,64 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override one parameter (repeatable)")
     r.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    r.add_argument("--max-signals", type=lambda s: int(float(s)), default=5_000_000,
-                   help="signal budget (default: %(default)s)")
-    r.add_argument("--sampling", choices=("vertices", "surface"), default="vertices",
-                   help="meshes: draw the vertices (the paper's protocol) or fresh points on "
-                   "the triangles")
+    r.add_argument("--max-signals", type=lambda s: int(float(s)), default=None,
+                   help=f"signal budget (default: {DEFAULT_MAX_SIGNALS}; with --resume, "
+                   "the checkpoint's)")
+    r.add_argument("--sampling", choices=SAMPLINGS, default="vertices",
+                   help="meshes: draw the vertices (the paper's protocol), fresh points on "
+                   "the triangles, or the vertices as a bare point cloud (no faces, no normals)")
+    r.add_argument("--open", action="store_true",
+                   help="the input is a surface with boundary: BOUNDARY units are a "
+                   "legitimate end state (for point clouds; meshes with boundary edges and "
+                   "the open built-in shapes are recognised without it)")
     r.add_argument("--out", metavar="FILE", help="write the network (.ply with states, .obj)")
     r.add_argument("--report", metavar="FILE.json", help="write the JSON report")
+    r.add_argument("--checkpoint", metavar="FILE.npz", help="save the whole run there "
+                   "(atomically) every --checkpoint-every signals, at the end and on Ctrl-C")
+    r.add_argument("--checkpoint-every", type=lambda s: int(float(s)), metavar="N",
+                   help=f"signals between checkpoints (default: {DEFAULT_CHECKPOINT_EVERY})")
+    r.add_argument("--resume", metavar="FILE.npz", help="continue the run saved in this "
+                   "checkpoint (its input, parameters and seed; --max-signals may raise "
+                   "the budget); it goes on checkpointing to the same file")
     r.set_defaults(func=cmd_run)
+    t = sub.add_parser("track", help="track a moving, deforming input (a frame sequence or "
+                       "a built-in morph) with one network",
+                       description="Feed one network, never reset, the frames of a sequence "
+                       "(a folder or glob of meshes or point clouds in name order, or files in "
+                       "the order given) or of a built-in morph, --signals-per-frame signals "
+                       "each, and report per frame the signals it took to re-converge and the "
+                       "topology it reached against the frame's own.  Exit status 0 "
+                       "re-converged in every frame, 1 not in some, 2 bad input, 130 "
+                       "interrupted.")
+    t.add_argument("input", metavar="INPUT", nargs="*", help="frames (folder, glob or files), "
+                   "or with --morph rigid the one input to move")
+    t.add_argument("--morph", help="built-in morph: rigid (moves INPUT), torus-fill "
+                   "(genus 1 -> 0), spheres-merge (2 components -> 1)")
+    t.add_argument("--frames", type=int, help="frames of a morph (default 5)")
+    t.add_argument("--step", type=float, default=12.5, help="rigid: shift per frame along x, "
+                   "in working units of the sequence's 256 box (default %(default)s = R/2)")
+    t.add_argument("--turn", type=float, default=0.0, help="rigid: turn per frame about z, "
+                   "degrees (default %(default)s)")
+    t.add_argument("--signals-per-frame", type=lambda s: int(float(s)), default=300_000,
+                   metavar="N", help="signals per frame after the first (default %(default)s)")
+    t.add_argument("--first-frame-signals", type=lambda s: int(float(s)), metavar="N",
+                   help="budget of the first frame, which runs until it converges "
+                   f"(default {DEFAULT_MAX_SIGNALS})")
+    t.add_argument("--reaper", choices=("units", "fixed"), default="units",
+                   help="units (default): from the second frame, units that have not won for "
+                   "40 × the unit count signals are removed; fixed: the inactivity_limit "
+                   "parameter")
+    t.add_argument("--dim", type=int, choices=(1, 2), help="manifold dimension")
+    t.add_argument("--preset", default="default", choices=tuple(PRESETS))
+    t.add_argument("--params", metavar="FILE.json", help="parameters from a JSON file")
+    t.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override one parameter (repeatable)")
+    t.add_argument("--sampling", choices=SAMPLINGS, default="vertices",
+                   help="how mesh frames are sampled (as for soam run)")
+    t.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    t.add_argument("--out", metavar="DIR", help="write frames.csv, frames.json and the final "
+                   "network.ply there")
+    t.set_defaults(func=cmd_track)
     s = sub.add_parser("shapes", help="list the built-in shapes")
     s.set_defaults(func=cmd_shapes)
     try:
@@ -172,7 +473,7 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("soam: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

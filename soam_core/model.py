@@ -118,7 +118,8 @@ class SOAM:
         done = 0
         while done < max_signals:
             m = min(batch, max_signals - done)
-            Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter)
+            Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter,
+                                          weighted=p.sample_weights == "area")
             self._feed(Xs, L, stop_on_convergence=True, S=S)
             done += m
             if self.converged_:
@@ -212,6 +213,7 @@ class SOAM:
         st["mark"] = np.zeros(C, dtype=np.int64)
         st["loc"] = np.zeros(C, dtype=np.int64)
         st["lt"] = np.full(C, -1, dtype=np.int8)
+        st["hw"] = np.zeros(C, dtype=np.int64)
         cnt = np.zeros(K.N_CNT, dtype=np.int64)
         cnt[K.C_FIRSTCONV] = -1
         cnt[K.C_STABLESINCE] = -1
@@ -225,7 +227,7 @@ class SOAM:
         C = st["pos"].shape[0]
         C2 = 2 * C
         for k in ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
-                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt"):
+                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "hw"):
             a = st[k]
             fill = -1 if k in ("nbr", "nxt", "prv", "bucket", "lt") else (1 if k == "firing" else 0)
             new = np.full((C2,) + a.shape[1:], fill, dtype=a.dtype)
@@ -292,13 +294,14 @@ class SOAM:
         fp[K.F_LFS] = p.lfs_factor
         fp[K.F_LOCAL] = p.r_min_local
         fp[K.F_NCOS] = p.normal_min_cos
+        fp[K.F_HOLE_SPACING] = p.hole_spacing
         ip = np.zeros(K.N_IP, dtype=np.int64)
         ip[K.I_DIM] = p.dim
         ip[K.I_TAGE] = p.T_age
         ip[K.I_EXEMPT] = _EXEMPT[p.aging_exemption]
         ip[K.I_RECOVERY] = _RECOVERY[p.threshold_recovery]
         ip[K.I_FACE] = int(p.face_completion)
-        ip[K.I_BSTABLE] = int(p.boundary_stable)
+        ip[K.I_BSTABLE] = int(self.boundary_stable_)
         ip[K.I_INACT] = p.inactivity_limit
         ip[K.I_MAXUNITS] = p.max_units
         ip[K.I_HOLD] = p.convergence_hold
@@ -306,6 +309,7 @@ class SOAM:
         ip[K.I_ADAPT_CONN] = int(p.adapt_connected)
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
         ip[K.I_GRIDD] = self._grid_d
+        ip[K.I_HOLE_WINS] = p.hole_wins
 
         return fp, ip
 
@@ -316,6 +320,16 @@ class SOAM:
         if hasattr(self, "_st"):
             return self._p
         return self.params or SOAMParams()
+
+    #: Whether the input has a boundary (set by whoever knows the input, e.g.
+    #: :func:`soam_core.runner.make_model`); resolves ``boundary_stable="auto"``.
+    has_boundary: bool | None = None
+
+    @property
+    def boundary_stable_(self) -> bool:
+        """Whether BOUNDARY units count as stable: the parameter, with "auto"
+        resolved by :attr:`has_boundary`."""
+        return self.params_.boundary_stable_for(self.has_boundary)
 
     @property
     def r_min_(self) -> float:
@@ -388,7 +402,7 @@ class SOAM:
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
-                                      st["cnt"], st["unrm"], st["lt"])
+                                      st["cnt"], st["unrm"], st["lt"], st["hw"])
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
             elif status == K.STATUS_NEED_DEGREE:
@@ -398,6 +412,88 @@ class SOAM:
                 if status == K.STATUS_CONVERGED:
                     break
         return k
+
+    # ---------------------------------------------------------------- saving and restoring
+    @classmethod
+    def _state_keys(cls) -> dict:
+        """The network's arrays, name -> (dtype, ndim): every one ``_allocate`` makes
+        (scratch and grid included, so a restored network continues bit for bit)."""
+        tmp = cls.__new__(cls)
+        tmp._allocate(2, 16)
+        return {k: (a.dtype, a.ndim) for k, a in tmp._st.items()}
+
+    def state_dict(self) -> dict:
+        """Everything that decides the network's future, as ``{"meta": dict, "arrays": dict}``:
+        ``meta`` is JSON-ready (parameters, frame, grid, the ``fit`` generator's state),
+        ``arrays`` the network's own arrays (copies).  See :meth:`load_state_dict`."""
+        self._check_fitted()
+        meta = {
+            "params": self._p.to_dict(),
+            "n_features_in": int(self.n_features_in_),
+            "scale": float(self.scale_),
+            "offset": [float(x) for x in np.asarray(self.offset_, dtype=np.float64)],
+            "frame": None if self.frame is None else
+            [float(self.frame[0]), [float(x) for x in np.asarray(self.frame[1])]],
+            "scale_to": self.scale_to,
+            "capacity": int(self.capacity),
+            "brute_force": bool(self.brute_force),
+            "grid_d": int(self._grid_d),
+            "cell": float(self._cell),
+            "cell_n": int(self._cell_n),
+            "r_min_override": getattr(self, "r_min_override", None),
+            "has_boundary": self.has_boundary,
+            "rng": self._rng_.bit_generator.state if hasattr(self, "_rng_") else None,
+        }
+        return {"meta": meta, "arrays": {k: self._st[k].copy() for k in self._state_keys()}}
+
+    def load_state_dict(self, state: dict) -> "SOAM":
+        """Become the network ``state`` (from :meth:`state_dict`) describes; it continues
+        exactly as the saved one would have.  Raises ``ValueError`` naming what is wrong."""
+        meta, arrays = state["meta"], state["arrays"]
+        keys = self._state_keys()
+        missing = [k for k in keys if k not in arrays]
+        if missing:
+            raise ValueError(f"network arrays missing: {', '.join(missing)}")
+        st = {k: np.ascontiguousarray(arrays[k]).copy() for k in keys}
+        wrong = [k for k, (dt, nd) in keys.items() if st[k].dtype != dt or st[k].ndim != nd]
+        if wrong:
+            raise ValueError(f"network arrays of the wrong type: {', '.join(wrong)}")
+        C = st["pos"].shape[0]
+        per_unit = ("unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
+                    "nxt", "prv", "bucket", "free", "mark", "loc", "lt")
+        bad = [k for k in per_unit if k in st and st[k].shape[:1] != (C,)]
+        if st["pos"].ndim != 2 or bad or st["cnt"].shape != (K.N_CNT,) or \
+                st["nbr"].shape != st["age"].shape:
+            raise ValueError("network arrays of inconsistent shapes: "
+                             + ", ".join(bad or ["pos/nbr/age/cnt"]))
+        p = SOAMParams.from_dict(meta["params"])
+        self.params = p
+        self._p = p
+        fr = meta.get("frame")
+        self.frame = None if fr is None else (float(fr[0]), np.asarray(fr[1], dtype=np.float64))
+        self.scale_to = meta.get("scale_to", self.scale_to)
+        self.capacity = int(meta.get("capacity", self.capacity))
+        self.brute_force = bool(meta.get("brute_force", False))
+        self.n_features_in_ = int(meta["n_features_in"])
+        self.scale_ = float(meta["scale"])
+        self.offset_ = np.asarray(meta["offset"], dtype=np.float64)
+        self._grid_d = int(meta["grid_d"])
+        self._cell = float(meta["cell"])
+        self._cell_n = int(meta["cell_n"])
+        hb = meta.get("has_boundary")
+        self.has_boundary = None if hb is None else bool(hb)
+        if meta.get("r_min_override") is not None:
+            self.r_min_override = float(meta["r_min_override"])
+        elif hasattr(self, "r_min_override"):
+            del self.r_min_override
+        if hasattr(self, "_rng_"):
+            del self._rng_
+        if meta.get("rng") is not None:
+            g = meta["rng"]
+            self._rng_ = np.random.Generator(getattr(np.random, g["bit_generator"])())
+            self._rng_.bit_generator.state = g
+        self._st = st
+        return self
 
     # ---------------------------------------------------------------- fitted views
     def _check_fitted(self):
@@ -469,7 +565,8 @@ class SOAM:
             first_convergence=int(c[K.C_FIRSTCONV]), params=self._p, scale=float(self.scale_),
             offset=np.asarray(self.offset_, dtype=np.float64).copy(),
             stats={"insertions": int(c[K.C_INSERTIONS]), "removals": int(c[K.C_REMOVALS]),
-                   "r_min": self.r_min_, "cell": float(self._cell)})
+                   "r_min": self.r_min_, "cell": float(self._cell)},
+            boundary_stable=self.boundary_stable_)
 
     def link_types_(self) -> np.ndarray:
         """Link type (soam_core.linktypes code) of every unit, computed afresh, compacted."""

@@ -22,15 +22,22 @@ from .sources import Source
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
 
-__all__ = ["make_model", "feed", "run", "finish", "RunResult"]
+__all__ = ["make_model", "feed", "run", "finish", "RunResult", "RunState", "start_run", "advance",
+           "finish_run", "topology_text"]
 
 
 def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
-               brute_force: bool = False, capacity: int = 1024) -> SOAM:
-    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked)."""
+               brute_force: bool = False, capacity: int = 1024,
+               has_boundary: bool | None = None) -> SOAM:
+    """A fresh SOAM for ``source`` (working coordinates, r_min derived if asked).
+
+    ``has_boundary`` (None: the source's own :attr:`~Source.has_boundary`)
+    resolves ``boundary_stable="auto"``; True for a point cloud of an open
+    surface (``--open``)."""
     p = params or SOAMParams()
     m = SOAM(p, random_state=seed, brute_force=brute_force, capacity=capacity,
              frame=(source.scale, np.asarray(source.offset, dtype=np.float64)))
+    m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
     if p.r_min_spacing > 0 and source.spacing:
         m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
     return m
@@ -54,6 +61,7 @@ class RunResult:
     r_min_used: float
     history: list = field(default_factory=list)  # (signals, counts(8)) per batch
     diagnosis: dict | None = None
+    interrupted: bool = False  # stopped by a signal (Ctrl-C) before the end
 
     @property
     def homeomorphic(self) -> bool | None:
@@ -81,9 +89,15 @@ class RunResult:
             "components": t.n_components,
             "genus": t.genus,
             "closed": t.closed,
+            "boundary_loops": t.boundary_loops,
+            "surface": t.manifold,
+            "classes": [list(c.key()) for c in t.components] if t.dim == 2 else None,
+            "boundary_stable": self.snapshot.boundary_stable,
             "reference": None if ref is None else {
                 "euler": ref.euler, "orientable": ref.orientable,
-                "components": ref.n_components, "genus": ref.genus},
+                "components": ref.n_components, "genus": ref.genus,
+                "boundary_loops": ref.boundary_loops,
+                "classes": [list(c.key()) for c in ref.components]},
             "homeomorphic": self.homeomorphic,
             "counts": s.counts_by_name(),
             "seconds": round(self.seconds, 3),
@@ -91,18 +105,19 @@ class RunResult:
             "r_min_used": self.r_min_used,
             "params": self.params.to_dict(),
             "diagnosis": self.diagnosis,
+            "interrupted": self.interrupted,
         }
 
     def verdict(self) -> str:
         r = self.report()
-        g = "-" if r["genus"] is None else r["genus"]
         h = {True: "yes", False: "NO", None: "n/a (no reference)"}[r["homeomorphic"]]
-        head = "converged" if r["converged"] else "NOT converged"
+        head = "converged" if r["converged"] else \
+            "interrupted, NOT converged" if self.interrupted else "NOT converged"
         line = (f"{self.source.name}: {head} after {r['signals']:,} signals, {r['units']} units, "
-                f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
-                f"genus {g}, homeomorphic to the input: {h}")
-        if r["reference"] and r["homeomorphic"] is False and r["converged"]:
-            line += f" (input χ = {r['reference']['euler']})"
+                f"{topology_text(r)}, homeomorphic to the input: {h}")
+        ref = r["reference"]
+        if ref and r["homeomorphic"] is False and r["converged"]:
+            line += f" (input {topology_text(ref)})"
         return line
 
     def save_network(self, path) -> None:
@@ -113,6 +128,24 @@ class RunResult:
                      self.params.dim, firing=s.firing, thresholds=s.thresholds)
 
 
+#: Growth of the unit count over the last quarter of a run above which a run
+#: that did not converge is diagnosed as still refining rather than stuck.
+REFINING_GROWTH = 0.05
+
+
+def topology_text(r: dict) -> str:
+    """"χ = 1, orientable, 1 boundary loop, genus 0" from a report (or its
+    ``reference``); the loops only for surfaces that have some, or an
+    open input."""
+    g = "-" if r.get("genus") is None else r["genus"]
+    text = f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}"
+    ref = r.get("reference") or {}
+    b = r.get("boundary_loops") or 0
+    if b or ref.get("boundary_loops"):
+        text += f", {b} boundary loop{'' if b == 1 else 's'}"
+    return f"{text}, genus {g}"
+
+
 def diagnose(snapshot: Snapshot, history: list) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
     c = snapshot.counts
@@ -120,14 +153,32 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     tail = history[-max(1, len(history) // 4):]
     def persistent(state):  # present through the last quarter of a run of some length
         return len(history) >= 4 and all(h[1][state] > 0 for h in tail)
-    holes = [UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY]
+    # on an open input BOUNDARY units are an end state (boundary_stable), not a hole's rim
+    done = [UnitState.PATCH] + ([UnitState.BOUNDARY] if snapshot.boundary_stable else [])
+    holes = [s for s in (UnitState.CONNECTED, UnitState.HALF_DISK, UnitState.BOUNDARY)
+             if s not in done]
     pers = {STATE_NAMES[s]: int(c[s]) for s in list(UnitState) if persistent(s)
-            and s != UnitState.PATCH}
+            and s not in done}
     sing = int(c[UnitState.SINGULAR])
     conn = int(sum(c[s] for s in holes))
     P = snapshot.original_positions()
     st = snapshot.states
-    if persistent(UnitState.SINGULAR) and sing >= max(3, 0.01 * n):
+    # units over the last quarter of the run: still growing means still refining
+    growth = 0.0
+    if len(history) >= 4:
+        n_then = int(sum(history[-len(tail)][1]))
+        n_now = int(sum(history[-1][1]))
+        growth = (n_now - n_then) / max(1, n_then)
+    if growth > REFINING_GROWTH:
+        text = (f"still refining: the network grew from {n_then:,} to {n_now:,} units in the "
+                "last quarter of the run, so the budget ran out before it reached the density "
+                "the surface needs")
+        if persistent(UnitState.SINGULAR) and sing:
+            text += (f"; {sing} singular units persist: if they stay once it stops growing, "
+                     "the input is noisy or not a manifold there")
+        symptom = ("refining", text)
+        where_mask = st != UnitState.PATCH
+    elif persistent(UnitState.SINGULAR) and sing >= max(3, 0.01 * n):
         symptom = ("b", "persistent singular and connected units: noise, or the input is not "
                         "a manifold in this space")
         where_mask = st == UnitState.SINGULAR
@@ -138,7 +189,7 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
     elif sing or conn:
         symptom = ("transient", "not yet stable: the budget ran out while the network was "
                                 "still changing (edge flips or growth)")
-        where_mask = st != UnitState.PATCH
+        where_mask = ~np.isin(st, np.array(done, dtype=np.int8))
     else:
         symptom = ("none", "no unstable unit left")
         where_mask = np.zeros(len(st), bool)
@@ -147,7 +198,7 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
         "symptom": symptom[0],
         "explanation": symptom[1],
         "persistent_states": pers,
-        "unstable_units": int((st != UnitState.PATCH).sum()),
+        "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
             "units": int(where_mask.sum()),
             "centroid": where.mean(axis=0).round(4).tolist() if len(where) else None,
@@ -164,9 +215,10 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     snap = model.snapshot()
     lt = model.link_types_()
     fresh = lt == K.LINK_SPHERE  # the link, computed now, is a disk's
+    bstable = model.boundary_stable_
     stable = np.isin(snap.states, [UnitState.PATCH] +
-                     ([UnitState.BOUNDARY] if params.boundary_stable else []))
-    if params.boundary_stable:
+                     ([UnitState.BOUNDARY] if bstable else []))
+    if bstable:
         fresh = fresh | (lt == K.LINK_HALF_SPHERE)
     verified = bool(snap.n_units > 0 and fresh.all() and stable.all())
     converged = bool(model.converged_ and verified)
@@ -192,6 +244,8 @@ def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
     """What to try next for a run that shows ``symptom``, given its input."""
     fresh = source.n_points is None or getattr(source, "sampling", "") == "surface"
     mesh = getattr(source, "faces", None) is not None
+    if symptom == "refining":
+        return "give it more signals, e.g. --max-signals four times this run's"
     if symptom == "b":
         if mesh and source.expect_manifold and params.normal_lift == 0:
             return ("if the mesh has narrow grooves or sharp concave creases, let units "
@@ -212,33 +266,108 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
          stop_on_convergence: bool = False) -> SOAM:
     """Draw ``n`` signals from ``source`` with ``rng`` and feed them to ``model``,
     with everything the source knows about them (LFS, spacing, normals)."""
-    X, L, S, N = source.sample_full(n, rng, jitter=model.params_.sample_jitter)
+    p = model.params_
+    X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
+                                    weighted=p.sample_weights == "area",
+                                    spread=p.normal_spread if p.normal_lift > 0 else 0.0)
     return model.partial_fit(X, lfs=L, spacing=S, normals=N,
                              stop_on_convergence=stop_on_convergence)
+
+
+@dataclass
+class RunState:
+    """A run in progress: everything :func:`advance` needs to continue it exactly.
+
+    The signals are drawn in batches of ``batch`` with ``rng``; a run paused
+    between two batches (an interrupt, a checkpoint) and continued from here
+    feeds the same signals as one that never paused.  ``seconds`` is the run
+    time so far, across sessions.  :mod:`soam_core.checkpoint` saves and
+    restores it.
+    """
+
+    source: Source
+    params: SOAMParams
+    seed: int
+    model: SOAM
+    rng: np.random.Generator
+    max_signals: int
+    batch: int = 50_000
+    history: list = field(default_factory=list)  # (signals, counts(8)) per batch
+    seconds: float = 0.0
+    interrupted: bool = False
+
+    @property
+    def signals(self) -> int:
+        try:
+            return self.model.n_signals_
+        except Exception:  # not fitted: nothing fed yet
+            return 0
+
+
+def start_run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
+              max_signals: int = 3_000_000, batch: int = 50_000,
+              model: SOAM | None = None, has_boundary: bool | None = None) -> RunState:
+    """A run of a fresh network (or ``model``) on ``source``, not yet started.
+    ``has_boundary``: see :func:`make_model` (a given ``model`` without its own
+    setting takes the source's)."""
+    p = params or SOAMParams()
+    m = model or make_model(source, p, seed=seed, has_boundary=has_boundary)
+    if m.has_boundary is None:
+        m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
+    return RunState(source=source, params=p, seed=seed, model=m,
+                    rng=np.random.default_rng(seed), max_signals=int(max_signals), batch=batch)
+
+
+def advance(state: RunState, *, progress: Callable[[SOAM, float], None] | None = None,
+            stop: Callable[[], bool] | None = None,
+            after_batch: Callable[[RunState], None] | None = None) -> RunState:
+    """Feed ``state`` batches until all units are stable, its budget is spent, or
+    ``stop()`` (asked before every batch) is true; then ``state.interrupted`` is set.
+
+    ``progress(model, elapsed_seconds)`` and ``after_batch(state)`` are called
+    after every batch.
+    """
+    m = state.model
+    t0 = time.perf_counter()
+    before = state.seconds
+    done = state.signals
+    while done < state.max_signals and not m.converged_:
+        if stop is not None and stop():
+            state.interrupted = True
+            break
+        n = min(state.batch, state.max_signals - done)
+        feed(m, state.source, n, state.rng, stop_on_convergence=True)
+        done = m.n_signals_
+        state.history.append((done, m.counts_))
+        state.seconds = before + time.perf_counter() - t0
+        if progress is not None:
+            progress(m, state.seconds)
+        if after_batch is not None:
+            after_batch(state)
+    state.seconds = before + time.perf_counter() - t0
+    return state
+
+
+def finish_run(state: RunState) -> RunResult:
+    """:func:`finish` for a run state (marks the result interrupted if the run was)."""
+    res = finish(state.model, state.source, state.params, seed=state.seed,
+                 seconds=state.seconds, history=state.history)
+    res.interrupted = state.interrupted
+    return res
 
 
 def run(source: Source, params: SOAMParams | None = None, *, seed: int = 0,
         max_signals: int = 3_000_000, batch: int = 50_000,
         progress: Callable[[SOAM, float], None] | None = None,
-        model: SOAM | None = None) -> RunResult:
-    """Grow a SOAM on ``source`` until all units are stable or ``max_signals``.
+        model: SOAM | None = None, stop: Callable[[], bool] | None = None,
+        has_boundary: bool | None = None) -> RunResult:
+    """Grow a SOAM on ``source`` until all units are stable or ``max_signals``
+    (or until ``stop()``, asked before every batch, is true: an interrupted run).
 
     ``progress(model, elapsed_seconds)`` is called after every batch.
+    ``has_boundary``: see :func:`make_model` (a given ``model`` without its
+    own setting takes the source's).
     """
-    p = params or SOAMParams()
-    m = model or make_model(source, p, seed=seed)
-    rng = np.random.default_rng(seed)
-    history = []
-    t0 = time.perf_counter()
-    done = 0
-    while done < max_signals:
-        n = min(batch, max_signals - done)
-        feed(m, source, n, rng, stop_on_convergence=True)
-        done = m.n_signals_
-        history.append((done, m.counts_))
-        if progress is not None:
-            progress(m, time.perf_counter() - t0)
-        if m.converged_:
-            break
-    seconds = time.perf_counter() - t0
-    return finish(m, source, p, seed=seed, seconds=seconds, history=history)
+    st = start_run(source, params, seed=seed, max_signals=max_signals, batch=batch, model=model,
+                   has_boundary=has_boundary)
+    return finish_run(advance(st, progress=progress, stop=stop))

@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .topology import Component, Topology, analyse
+from .topology import Component, Topology, analyse, surface_genus
 
 __all__ = ["Source", "PointSetSource", "MeshSource", "ShapeSource", "SHAPES", "make_shape",
            "BOX_SIDE"]
@@ -49,6 +49,10 @@ class Source:
     expect_manifold : bool
         False for inputs that are not a manifold in their space (the Klein
         bottle immersed in R^3): no run is expected to converge.
+    has_boundary : bool
+        The input is a surface with boundary (a mesh with edges on one face
+        only, an open built-in shape, or a point cloud said to be open):
+        ``boundary_stable="auto"`` then counts BOUNDARY units as stable.
     """
 
     name: str = "source"
@@ -60,6 +64,7 @@ class Source:
     spacing: float | None = None
     n_points: int | None = None
     expect_manifold: bool = True
+    has_boundary: bool = False
     faces: np.ndarray | None = None
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -67,15 +72,19 @@ class Source:
         size at each ((n,) float, ``inf`` where unknown)."""
         raise NotImplementedError
 
-    def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0):
+    def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0,
+                    weighted: bool = False, spread: float = 0.0):
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
         fresh points, which bounds nothing); ``normals`` the surface normal
         (rows of zeros where unknown).  ``jitter`` (the parameter
         ``sample_jitter``) matters only to finite point clouds, see
-        :class:`PointSetSource`.  With ``jitter = 0`` it uses ``rng``
-        exactly as ``sample``.
+        :class:`PointSetSource`.  ``weighted`` (the parameter
+        ``sample_weights = "area"``) draws a finite sample's points with
+        probability proportional to the area each stands for.  With
+        ``jitter = 0`` and ``weighted = False`` it uses ``rng`` exactly as
+        ``sample``.
         """
         X, L = self.sample(n, rng)
         return X, L, np.zeros(n), np.zeros_like(X)
@@ -88,6 +97,7 @@ class Source:
     def describe(self) -> dict:
         return {"name": self.name, "ambient_dim": self.ambient_dim, "dim_hint": self.dim_hint,
                 "points": self.n_points, "spacing": self.spacing,
+                "has_boundary": bool(self.has_boundary),
                 "scale": self.scale, "offset": np.asarray(self.offset).tolist()}
 
 
@@ -134,6 +144,34 @@ class PointSetSource(Source):
         #: per point: radius of the ball holding its 6 nearest other samples
         self.local_spacing = np.ascontiguousarray(d[:, min(7, self.n_points) - 1])
         self._knn = nn[:, 1:]  # up to 8 nearest other samples
+        self._area_cdf = None
+
+    #: a point's weight is at most this many times the median weight, so that
+    #: a stray point far from the rest (a scanner outlier) does not take a
+    #: large share of the signals
+    MAX_WEIGHT_RATIO = 20.0
+
+    def point_areas(self) -> np.ndarray:
+        """(n,) the area (the length, for a curve) each sample stands for, up to
+        a common factor: the square of its local spacing (the spacing itself
+        for a curve), clipped at :attr:`MAX_WEIGHT_RATIO` times the median."""
+        w = self.local_spacing ** self.dim_hint
+        med = float(np.median(w)) if len(w) else 0.0
+        if med > 0:
+            w = np.minimum(w, self.MAX_WEIGHT_RATIO * med)
+        return w
+
+    def _draw(self, n, rng, weighted):
+        """Indices of ``n`` samples: uniform, or by the area each stands for."""
+        if not weighted:
+            return rng.integers(0, self.n_points, size=n)
+        if self._area_cdf is None:
+            w = np.asarray(self.point_areas(), dtype=np.float64)
+            if not (w.sum() > 0 and np.isfinite(w).all()):
+                w = np.ones(self.n_points)
+            self._area_cdf = np.cumsum(w) / w.sum()
+        return np.minimum(np.searchsorted(self._area_cdf, rng.random(n), side="right"),
+                          self.n_points - 1)
 
     def sample(self, n, rng):
         X, L, _, _ = self.sample_full(n, rng)
@@ -155,8 +193,9 @@ class PointSetSource(Source):
             self._tangents = np.ascontiguousarray(top.transpose(0, 2, 1))
         return self._tangents
 
-    def sample_full(self, n, rng, jitter=0.0):
-        idx = rng.integers(0, self.n_points, size=n)
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
+        idx = self._draw(n, rng, weighted)
+        self._last_idx = idx
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
         X = self.points[idx]
@@ -188,6 +227,7 @@ class MeshSource(PointSetSource):
         ref = analyse(len(V), np.zeros((0, 2), np.int64), F, 2)
         super().__init__(V, name=name, dim_hint=2, reference=ref, lfs=lfs)
         self.faces = F
+        self.has_boundary = ref.boundary_loops > 0
         if V.shape[1] == 3:
             from .lfs import vertex_normals
 
@@ -202,11 +242,40 @@ class MeshSource(PointSetSource):
             self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
 
-    def sample_full(self, n, rng, jitter=0.0):
-        # a mesh's vertices are drawn as they are (the paper's protocol);
-        # sampling="surface" is the way to draw between them
+    def point_areas(self):
+        """(n,) a third of each vertex's one-ring area: the area it stands for."""
+        W, F = self.points, self.faces
+        a = W[F[:, 1]] - W[F[:, 0]]
+        b = W[F[:, 2]] - W[F[:, 0]]
+        if W.shape[1] == 3:
+            area = 0.5 * np.linalg.norm(np.cross(a, b), axis=1)
+        else:
+            area = 0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1)
+                                            - (a * b).sum(1) ** 2))
+        return np.bincount(F.ravel(), weights=np.repeat(area / 3.0, 3),
+                           minlength=self.n_points)
+
+    _ring = None
+
+    def _neighbours(self):
+        """CSR (indptr, indices) of each vertex's neighbours along mesh edges."""
+        if self._ring is None:
+            F = self.faces
+            e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+            e = np.unique(np.concatenate([e, e[:, ::-1]]), axis=0)
+            indptr = np.zeros(self.n_points + 1, dtype=np.int64)
+            np.cumsum(np.bincount(e[:, 0], minlength=self.n_points), out=indptr[1:])
+            self._ring = (indptr, np.ascontiguousarray(e[:, 1]))
+        return self._ring
+
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
+        # a mesh's vertices are drawn as they are (the paper's protocol), or
+        # by the area each stands for; sampling="surface" draws between them
         if self.sampling != "surface":
-            return super().sample_full(n, rng)
+            X, L, S, N = super().sample_full(n, rng, weighted=weighted)
+            if spread > 0 and self.normals is not None:
+                N = self._spread_normals(X, N, n, rng, spread)
+            return X, L, S, N
         X, L, F, w = self._surface(n, rng)
         N = np.zeros_like(X)
         if self.normals is not None:
@@ -219,6 +288,20 @@ class MeshSource(PointSetSource):
             return super().sample(n, rng)
         X, L, _, _ = self._surface(n, rng)
         return X, L
+
+    def _spread_normals(self, X, N, n, rng, spread):
+        """Each drawn vertex's normal blended with a random neighbour's by a
+        uniform fraction in [0, spread]: the vertex stays where it is, and at a
+        sharp crease the normals between the two faces' get witnesses too."""
+        idx = self._last_idx
+        indptr, nb = self._neighbours()
+        deg = indptr[idx + 1] - indptr[idx]
+        pick = rng.random(n)
+        t = rng.random(n) * spread
+        ok = deg > 0
+        u = np.where(ok, nb[np.minimum(indptr[idx] + (pick * deg).astype(np.int64),
+                                       len(nb) - 1)], idx)
+        return (1.0 - t)[:, None] * N + t[:, None] * self.normals[u]
 
     def _surface(self, n, rng):
         t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)
@@ -250,7 +333,7 @@ class ShapeSpec:
     ambient: int
     fn: Callable  # (u[, v]) arrays -> (n, ambient) points
     ranges: tuple  # ((u0,u1)[, (v0,v1)])
-    reference: tuple  # per component (euler, orientable)
+    reference: tuple  # per component (euler, orientable[, boundary loops])
     manifold: bool = True
 
 
@@ -277,6 +360,20 @@ def _klein4(u, v, R=1.0, r=0.5):
                      r * np.sin(v) * np.cos(u / 2), r * np.sin(v) * np.sin(u / 2)], axis=-1)
 
 
+def _cylinder(u, v):
+    return np.stack([np.cos(u), np.sin(u), v], axis=-1)
+
+
+def _annulus(u, v):
+    return np.stack([v * np.cos(u), v * np.sin(u), np.zeros_like(u)], axis=-1)
+
+
+def _moebius(u, v):
+    # a strip of half-width |v| ≤ 0.35 round the unit circle, half a twist
+    w = 1.0 + v * np.cos(u / 2)
+    return np.stack([w * np.cos(u), w * np.sin(u), v * np.sin(u / 2)], axis=-1)
+
+
 def _klein3(u, v, a=2.0):
     # the "figure-8" immersion in R^3, which intersects itself along a circle
     c, s = np.cos(u / 2), np.sin(u / 2)
@@ -299,6 +396,18 @@ SHAPES: dict[str, ShapeSpec] = {
     "klein3d": ShapeSpec("klein3d", "Klein bottle immersed in R^3: not a manifold there "
                          "([P09] Fig. 13)", 2, 3, _klein3, ((0, TWO_PI), (0, TWO_PI)),
                          ((0, False),), manifold=False),
+    # surfaces with boundary: reference (χ, orientable, boundary loops)
+    "hemisphere": ShapeSpec("hemisphere", "upper unit hemisphere, open at the equator "
+                            "(a disk: χ = 1, 1 boundary loop)", 2, 3, _sphere,
+                            ((0, TWO_PI), (0, np.pi / 2)), ((1, True, 1),)),
+    "cylinder": ShapeSpec("cylinder", "open cylinder, radius 1, height 2 (χ = 0, 2 boundary "
+                          "loops)", 2, 3, _cylinder, ((0, TWO_PI), (-1.0, 1.0)),
+                          ((0, True, 2),)),
+    "annulus": ShapeSpec("annulus", "flat annulus, radii 0.4 and 1, in R^3 (χ = 0, 2 boundary "
+                         "loops)", 2, 3, _annulus, ((0, TWO_PI), (0.4, 1.0)), ((0, True, 2),)),
+    "moebius": ShapeSpec("moebius", "Möbius strip, width 0.7 round the unit circle "
+                         "(non-orientable, χ = 0, 1 boundary loop)", 2, 3, _moebius,
+                         ((0, TWO_PI), (-0.35, 0.35)), ((0, False, 1),)),
 }
 
 
@@ -313,10 +422,13 @@ class ShapeSource(Source):
         self.ambient_dim = spec.ambient
         self.dim_hint = spec.dim
         self.expect_manifold = spec.manifold
-        comps = tuple(Component(0, 0, 0, e, o, True, None if spec.dim == 1 else
-                                ((2 - e) // 2 if o else 2 - e)) for e, o in spec.reference)
-        self.reference = Topology(spec.dim, 0, 0, 0, sum(e for e, _ in spec.reference),
-                                  all(o for _, o in spec.reference), True, comps)
+        ref = [(int(x[0]), bool(x[1]), int(x[2]) if len(x) > 2 else 0) for x in spec.reference]
+        comps = tuple(Component(0, 0, 0, e, o, b == 0,
+                                None if spec.dim == 1 else surface_genus(e, o, b), b, True)
+                      for e, o, b in ref)
+        self.reference = Topology(spec.dim, 0, 0, 0, sum(e for e, _, _ in ref),
+                                  all(o for _, o, _ in ref), all(b == 0 for _, _, b in ref), comps)
+        self.has_boundary = any(b > 0 for _, _, b in ref)
         g = self._grid(200)
         P = spec.fn(*g)
         self._jac_max = 1.05 * self._jacobian(*g).max()

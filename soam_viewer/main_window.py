@@ -20,8 +20,9 @@ from qtpy import QtCore, QtGui, QtWidgets
 import soam_core as sc
 from soam_core.export import ExportError, atomic_write_text
 from soam_core.io import INPUT_EXTENSIONS
+from soam_core.runner import topology_text
 
-from . import _assets
+from . import _assets, session
 from ._cputime import DrawClock
 from ._polydata import projection_modes
 from .controller import MAX_SPEED, SPEEDS, Frame, RunController
@@ -297,6 +298,10 @@ class MainWindow(QtWidgets.QMainWindow):
         A["save_network"] = self._action("Save network…", self._on_save_network_triggered,
                                          S["save_network"], "PLY with state, OBJ or VTP")
         A["save_report"] = self._action("Save run report…", self._on_save_report_triggered)
+        A["open_session"] = self._action("Open session…", lambda: session.open_session_dialog(
+            self), tip="Continue a saved run (a soam run --checkpoint file works too)")
+        A["save_session"] = self._action("Save session…", lambda: session.save_session_dialog(
+            self), tip="Save the whole run, to continue it later (Open session, soam run --resume)")
         A["load_params"] = self._action("Load parameters…", self._on_load_params_triggered)
         A["save_params"] = self._action("Save parameters…", self._on_save_params_triggered)
         A["screenshot"] = self._action("Screenshot of the 3D view…",
@@ -418,6 +423,7 @@ class MainWindow(QtWidgets.QMainWindow):
         mb = self.menuBar()
         m = mb.addMenu("&File")
         m.addAction(A["open"])
+        m.addActions([A["open_session"], A["save_session"]])
         m.addSeparator()
         for k in ("save_network", "save_report", "screenshot", "screenshot_window", "record",
                   "chart_png", "chart_csv"):
@@ -580,9 +586,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _on_run_finished(self, result):
         r = result.report()
         self._topology = (result.snapshot.signals, result.topology)
-        g = "–" if r["genus"] is None else r["genus"]
-        topo = (f"χ = {r['euler']}, {'orientable' if r['orientable'] else 'non-orientable'}, "
-                f"genus {g}")
+        topo = topology_text(r)  # χ, orientability, boundary loops if any, genus
         if r["converged"]:
             h = r["homeomorphic"]
             if h is True:
@@ -591,7 +595,7 @@ class MainWindow(QtWidgets.QMainWindow):
             elif h is False:
                 ref = r["reference"]
                 txt, bg = (f"Converged after {r['signals']:,} signals: {topo} — NOT "
-                           f"homeomorphic to the input (input χ = {ref['euler']})."), "#b36b00"
+                           f"homeomorphic to the input (input {topology_text(ref)})."), "#b36b00"
             else:
                 txt, bg = (f"✔ Converged after {r['signals']:,} signals, {r['units']} units: "
                            f"{topo} (the input's own topology is unknown)."), "#1e7b34"

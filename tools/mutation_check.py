@@ -69,12 +69,14 @@ MUTANTS = [
      "                        ok = True\n                        if False:",
      "the grid search's normal test replaced by 'always compatible'"),
     ("T1", T,
-     "return (2 - euler) // 2 if orientable else 2 - euler",
-     "return (2 - euler) // 2",
+     "    if orientable:\n        return d // 2 if d >= 0 and d % 2 == 0 else None\n"
+     "    return d if d >= 1 else None",
+     "    return d // 2 if d >= 0 and d % 2 == 0 else None",
      "the genus of a non-orientable complex computed as if orientable"),
     ("T2", T,
      "    return sorted(c.key() for c in result.components) == ref",
-     "    return sorted(c.euler for c in result.components) == sorted(e for e, _ in ref)",
+     "    return (sorted((c.euler, c.boundary_loops) for c in result.components)\n"
+     "            == sorted((e, b) for e, _, b in ref))",
      "the homeomorphism test ignores orientability"),
     ("R1", R,
      "verified = bool(snap.n_units > 0 and fresh.all() and stable.all())",

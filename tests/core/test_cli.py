@@ -51,7 +51,8 @@ def test_converged_run_exits_0_with_its_verdict_and_report(sphere_run):
     assert rep["homeomorphic"] is True and rep["diagnosis"] is None
     assert (rep["euler"], rep["orientable"], rep["components"], rep["genus"], rep["closed"]) \
         == (2, True, 1, 0, True)
-    assert rep["reference"] == {"euler": 2, "orientable": True, "components": 1, "genus": 0}
+    assert rep["reference"] == {"euler": 2, "orientable": True, "components": 1, "genus": 0,
+                                "boundary_loops": 0, "classes": [[2, True, 0]]}
     assert set(rep["counts"]) == set(STATE_NAMES)
     assert rep["counts"]["patch"] == rep["units"] and sum(rep["counts"].values()) == rep["units"]
     assert rep["first_convergence"] == rep["signals"]
@@ -113,7 +114,8 @@ def test_params_file_and_a_report_as_params_file(tmp_path, capsys):
 @pytest.mark.parametrize("content, fragment", [
     (None, "no such file"),
     ('{"face_completion": 1}', "face_completion = 1 is not a boolean"),
-    ('{"boundary_stable": "yes"}', "boundary_stable = 'yes' is not a boolean"),
+    ('{"boundary_stable": 1}', "boundary_stable = 1 is not a boolean"),
+    ('{"boundary_stable": "yes"}', "boundary_stable = 'yes' is not one of 'auto', False, True"),
     ('{"R": true}', "R = True is not a number"),
     ('{"R": 20,\n "T_age": }', "line 2"),
     ('[1, 2]', "expected a JSON object"),
@@ -137,9 +139,10 @@ def test_switches_are_booleans():
     assert SOAMParams(boundary_stable=np.bool_(True)).boundary_stable is True
     assert type(SOAMParams(boundary_stable=np.bool_(True)).boundary_stable) is bool
     for name in ("face_completion", "boundary_stable", "adapt_connected", "adapt_half_disk"):
-        for bad in (1, 0, 1.0, "true"):
-            with pytest.raises(ParameterError, match=f"{name} = .* is not a boolean"):
+        for bad in (1, 0, 1.0, "true", np.int64(1)):
+            with pytest.raises(ParameterError, match=f"{name} = .* is not"):
                 SOAMParams(**{name: bad})
+    assert SOAMParams(boundary_stable="auto").boundary_stable == "auto"
     p = SOAMParams.from_dict({"face_completion": True, "adapt_connected": False})
     assert p.face_completion is True and p.adapt_connected is False
 
@@ -175,7 +178,8 @@ def test_sampling_surface_draws_points_between_the_vertices(data_dir, tmp_path, 
     assert reps["surface"]["input"]["spacing"] is None
     assert reps["vertices"]["input"]["spacing"] > 0
     assert reps["surface"]["reference"] == reps["vertices"]["reference"] == \
-        {"euler": 0, "orientable": True, "components": 1, "genus": 1}
+        {"euler": 0, "orientable": True, "components": 1, "genus": 1, "boundary_loops": 0,
+         "classes": [[0, True, 0]]}
 
 
 def test_dim_1_on_a_curve(tmp_path, capsys):
@@ -198,9 +202,11 @@ def test_shapes_lists_every_built_in_shape(capsys):
     lines = out.splitlines()
     assert len(lines) == len(SHAPES)
     for line, (name, spec) in zip(lines, SHAPES.items()):
-        words = line.split()
-        assert words[:3] == [name, "curve" if spec.dim == 1 else "surface", f"R^{spec.ambient}"]
-        assert line.endswith(spec.description)
+        kind = "curve" if spec.dim == 1 else (
+            "open surface" if any(len(x) > 2 and x[2] for x in spec.reference) else "surface")
+        assert re.fullmatch(rf"{name} +{kind} +R\^{spec.ambient} +{re.escape(spec.description)}",
+                            line), line
+    assert "moebius" in SHAPES and "open surface" in lines[list(SHAPES).index("moebius")]
 
 
 # ------------------------------------------------------------------ soam bench options

@@ -51,18 +51,22 @@ def test_curves_close_with_degree_two(shape):
 
 
 def test_helix_as_a_surface_never_converges():
-    """[P09] Fig. 1: told k = 2, the curve's network is a cycle whose units each
-    see two unconnected neighbours: every unit stays CONNECTED (a hole, for a
-    surface), there is no triangle, and the run reports persistent holes."""
+    """[P09] Fig. 1: told k = 2, the curve's network is one cycle whose units each
+    see two unconnected neighbours: no unit gets past CONNECTED (a hole, for a
+    surface; holes refine, so it keeps growing), there is no triangle, and the
+    run reports persistent holes."""
     src = load_input("helix")
     r = run(src, preset("default").replace(dim=2), seed=1, max_signals=200_000)
     snap = r.snapshot
     assert not r.converged and len(snap.triangles) == 0
-    assert np.all(snap.states == UnitState.CONNECTED)
+    assert set(np.unique(snap.states)) <= {UnitState.ACTIVE, UnitState.HABITUATED,
+                                           UnitState.CONNECTED}
+    n_conn = int((snap.states == UnitState.CONNECTED).sum())
+    assert n_conn > 0.8 * snap.n_units
     deg = np.bincount(snap.edges.ravel(), minlength=snap.n_units)
     assert np.all(deg == 2) and len(snap.edges) == snap.n_units  # one cycle
     assert r.topology.n_components == 1
-    assert r.diagnosis["symptom"] == "a" and r.diagnosis["where"]["units"] == snap.n_units
+    assert r.diagnosis["symptom"] == "a" and r.diagnosis["where"]["units"] == n_conn
     assert "remedy" not in r.diagnosis  # fresh samples: not a matter of density
 
 
@@ -72,7 +76,11 @@ def test_klein_bottle_in_r3_does_not_converge():
     rep = r.report()
     assert not rep["converged"]
     d = rep["diagnosis"]
-    assert d["symptom"] == "b"
+    # at 1.5 M signals it is still growing along the self-intersection (about 12 %
+    # in the last quarter): the diagnosis says so, and names the persistent singular units
+    assert d["symptom"] == "refining"
+    assert d["persistent_states"].get("singular", 0) > 20
+    assert "singular units persist" in d["explanation"]
     # singular units sit on the self-intersection: the figure-8 immersion crosses
     # itself where the tube's profile passes through its centre circle, i.e. close
     # to the circle of radius a = 2 (in the parametrisation's units) round the z axis
