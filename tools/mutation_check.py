@@ -35,8 +35,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 # Unit-level files first: a mutant is usually killed there, in seconds.
-ORDER = ["test_kernel_step.py", "test_topology.py", "test_predicates.py", "test_options.py",
-         "test_cli.py", "test_dynamics.py", "test_inputs.py", "test_stream.py",
+ORDER = ["test_kernel_step.py", "test_complexes.py", "test_topology.py", "test_predicates.py",
+         "test_options.py", "test_cli.py", "test_dynamics.py", "test_inputs.py", "test_stream.py",
          "test_network_export.py", "test_reconstruction.py", "test_bench.py"]
 
 # Left out: it waits at most 60 s for a bench subprocess's first job, which a
@@ -195,12 +195,12 @@ def _test_files(work: Path) -> list[str]:
 
 
 def _pytest(work: Path, cache: Path, files: list[str], timeout: float,
-            stop_first: bool) -> tuple[str, float, str]:
+            stop_first: bool, deselect=()) -> tuple[str, float, str]:
     env = dict(os.environ, PYTHONPATH=str(work), NUMBA_CACHE_DIR=str(cache),
                PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", *files, "-m", "not slow", "-q", "-p",
            "no:cacheprovider", "--no-header"]
-    for t in FLAKY:
+    for t in [*FLAKY, *deselect]:
         cmd += ["--deselect", t]
     if stop_first:
         cmd.append("-x")
@@ -229,6 +229,8 @@ def main(argv=None) -> int:
     ap.add_argument("--target", type=float, default=90.0, help="score to reach, percent")
     ap.add_argument("--timeout", type=float, default=1200.0,
                     help="seconds per mutant (a timeout counts as killed)")
+    ap.add_argument("--deselect", action="append", default=[], metavar="NODEID",
+                    help="leave out a test that fails without any mutation (repeatable)")
     ap.add_argument("--skip-baseline", action="store_true",
                     help="do not first check that the unmutated suite passes")
     args = ap.parse_args(argv)
@@ -265,9 +267,9 @@ def main(argv=None) -> int:
         print(f"project copy in {work}; {len(chosen)} mutants; test files in this order:\n  "
               + " ".join(Path(f).name for f in files), flush=True)
         if args.skip_baseline:  # still warm the compiled cache on a quick file
-            _pytest(work, cache0, files[:1], args.timeout, True)
+            _pytest(work, cache0, files[:1], args.timeout, True, args.deselect)
         else:
-            status, dt, info = _pytest(work, cache0, files, args.timeout, True)
+            status, dt, info = _pytest(work, cache0, files, args.timeout, True, args.deselect)
             print(f"baseline (no mutation): {status} in {dt:.0f} s", flush=True)
             if status != "pass":
                 print(f"mutation_check: the unmutated suite does not pass: {info}",
@@ -286,7 +288,8 @@ def main(argv=None) -> int:
             shutil.copytree(cache0, cache)
             path.write_text(src.replace(old, new), encoding="utf-8")
             try:
-                status, dt, info = _pytest(work, cache, files, args.timeout, True)
+                status, dt, info = _pytest(work, cache, files, args.timeout, True,
+                                           args.deselect)
             finally:
                 shutil.copy2(pristine / "soam_core" / fname, path)  # same text and mtime
                 shutil.rmtree(cache, ignore_errors=True)

@@ -113,6 +113,7 @@ def test_boot_keeps_singular_units(data_dir):
     assert rep["diagnosis"]["where"]["units"] == rep["counts"]["singular"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n_points", [3000, 10000])
 def test_sparse_and_dense_samples_of_one_surface(data_dir, n_points):
     """The defaults hold across sample densities: a vertex subset of kitten.ply
