@@ -102,15 +102,17 @@ def test_sample_meshes(mesh, data_dir):
 @pytest.mark.slow
 def test_boot_keeps_singular_units(data_dir):
     """Known open problem (issue 2): in the boot's lace region (straps 1-2 units
-    thick, sharp creases) the default run keeps holes and flickering singular
-    units.  What fails must be that, not a crash: no convergence, symptom (b)."""
+    thick, sharp creases) the default run keeps refining there, and singular
+    units persist.  What fails must be that, not a crash."""
     src = load_input(str(data_dir / "boot.ply"))
     r = run(src, preset("default"), seed=1, max_signals=20_000_000)
     rep = r.report()
     assert not rep["converged"] and rep["homeomorphic"] is False
-    assert rep["diagnosis"]["symptom"] == "b", rep["diagnosis"]["explanation"]
-    assert rep["counts"]["singular"] >= 3
-    assert rep["diagnosis"]["where"]["units"] == rep["counts"]["singular"]
+    d = rep["diagnosis"]
+    assert d["symptom"] == "refining", d["explanation"]
+    sing = rep["counts"]["singular"]
+    assert sing >= 3 and d["persistent_states"]["singular"] == sing
+    assert f"{sing} singular units persist" in d["explanation"]
 
 
 @pytest.mark.slow
