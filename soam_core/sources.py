@@ -77,7 +77,7 @@ class Source:
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
-        fresh points, which bounds nothing); ``normals`` the surface normal
+        fresh points or jitters them, which bounds nothing); ``normals`` the surface normal
         (rows of zeros where unknown).  ``jitter`` (the parameter
         ``sample_jitter``) matters only to finite point clouds, see
         :class:`PointSetSource`.  ``weighted`` (the parameter
@@ -199,6 +199,7 @@ class PointSetSource(Source):
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
         X = self.points[idx]
+        S = self.local_spacing[idx]
         if jitter > 0 and self.n_points > self.dim_hint + 1:
             if self.dim_hint == 2:  # uniform in the disk
                 rad = np.sqrt(rng.random(n))
@@ -208,7 +209,10 @@ class PointSetSource(Source):
                 uv = rng.uniform(-1.0, 1.0, (n, 1))
             uv *= (jitter * self.local_spacing[idx])[:, None]
             X = X + np.einsum("nk,nkd->nd", uv, self.tangent_frames()[idx])
-        return X, L, self.local_spacing[idx], N
+            # jittered signals are fresh points of each sample's disk: they witness the
+            # network everywhere, so the sample's spacing bounds nothing (r_min_local)
+            S = np.zeros(n)
+        return X, L, S, N
 
     def display_points(self, max_points=20000, seed=0):
         if self.n_points <= max_points:

@@ -184,7 +184,9 @@ def _triangle_model(params):
 
 @pytest.mark.parametrize("bstable", [True, False])
 def test_boundary_units_count_as_holes_only_when_boundaries_are_not_stable(bstable):
-    m, pts = _triangle_model(SOAMParams(hole_wins=5, inactivity_limit=0,
+    # (hole_loop = 0: this lone triangle's border is a loop of 3 edges, which the
+    # short-loop rule of open inputs would take for a hole, see test_open_surfaces)
+    m, pts = _triangle_model(SOAMParams(hole_wins=5, inactivity_limit=0, hole_loop=0,
                                         boundary_stable=bstable))
     m.partial_fit(np.tile(pts, (40, 1)))  # each unit wins 40 times, on itself
     snap = m.snapshot()
@@ -231,3 +233,15 @@ def test_diagnosis_names_a_run_that_was_still_refining():
     assert diagnose(snap, edge)["symptom"] == "a"
     src = load_input("sphere")
     assert "max-signals" in remedy_for("refining", src, SOAMParams())
+
+
+def test_jittered_cloud_signals_carry_no_spacing_so_no_floor():
+    """r_min_local bounds the resolution by the spacing of a sample drawn as it is;
+    jittered signals are fresh points of each sample's disk, so they carry 0."""
+    rng = np.random.default_rng(4)
+    P = np.c_[rng.uniform(0, 1, (3000, 2)), np.zeros(3000)]
+    src = PointSetSource(P, dim_hint=2)
+    _, _, S0, _ = src.sample_full(500, np.random.default_rng(5), jitter=0.0)
+    _, _, S1, _ = src.sample_full(500, np.random.default_rng(5), jitter=1.0)
+    assert (S0 > 0).all() and np.isin(S0, src.local_spacing).all()
+    assert (S1 == 0).all()
