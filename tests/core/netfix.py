@@ -18,7 +18,9 @@ class Net:
     def __init__(self, positions, edges=(), states=None, firing=None, thr=None,
                  params: SOAMParams | None = None, ages=None):
         P = np.asarray(positions, dtype=np.float64)
-        p = params or SOAMParams(inactivity_limit=0)
+        # kernel rules in isolation: the lab code's mobile stable winner (η_stable 0.01,
+        # the default is 0), and no short-loop rule for the tiny open nets built here
+        p = params or SOAMParams(inactivity_limit=0, eta_stable=0.01, hole_loop=0)
         self.m = SOAM(p, scale_to=None, random_state=0)
         self.m.partial_fit(P[:2])  # the two initial units; no signal is processed
         st = self.m._st

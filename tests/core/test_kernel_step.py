@@ -19,7 +19,8 @@ from netfix import Net, octahedron_edges, octahedron_positions
 FLOOR = 1 - 1 / 1.3  # firing-counter floor, spec §4.1
 HAB = 1 - (1 / 24.5) / 3.0  # threshold factor per singular win, spec §4.2: 0.986395
 DIS = 1 - (1 / 24.5) / 9.0  # recovery factor per regular win: 0.995465
-P0 = SOAMParams(inactivity_limit=0, T_age=1000)
+# kernel rules in isolation: the lab code's mobile stable winner (the default η_stable is 0)
+P0 = SOAMParams(inactivity_limit=0, T_age=1000, eta_stable=0.01)
 
 
 def _star(n=4, r=10.0):
@@ -438,7 +439,7 @@ def test_boundary_stable_counts_for_convergence_and_verification(bstable):
     from soam_core.runner import finish
     from soam_core.sources import PointSetSource
 
-    p = SOAMParams(inactivity_limit=0, boundary_stable=bstable)
+    p = SOAMParams(inactivity_limit=0, boundary_stable=bstable, hole_loop=0, eta_stable=0.01)
     net = _hex_disk(p)
     net.signal([0, 0, 0])
     assert S(net.state(0)) == S.PATCH
@@ -450,7 +451,7 @@ def test_boundary_stable_counts_for_convergence_and_verification(bstable):
 
 @pytest.mark.parametrize("bstable", [False, True])
 def test_boundary_stable_winner_keeps_its_neighbours_still(bstable):
-    p = SOAMParams(inactivity_limit=0, boundary_stable=bstable)
+    p = SOAMParams(inactivity_limit=0, boundary_stable=bstable, hole_loop=0, eta_stable=0.01)
     net = _hex_disk(p)
     x = net.pos(1) + [0.0, 0.5, 0]  # rim unit 1 wins: link 6-0-2, a path
     before = [net.pos(u) for u in range(7)]

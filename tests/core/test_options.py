@@ -89,7 +89,9 @@ def test_lfs_factor_caps_the_thresholds_of_a_run(data_dir):
     assert src.lfs is not None and src.lfs.shape == (src.n_points,)
     assert load_input(str(data_dir / "torus.ply"), lfs=False).lfs is None
     cap = 0.1 * src.lfs.max()
-    with_cap = run(src, preset("default").replace(lfs_factor=0.1), seed=1, max_signals=20000)
+    # (r_min_local = 0: the floor from the sample's spacing would lift r above this cap)
+    with_cap = run(src, preset("default").replace(lfs_factor=0.1, r_min_local=0.0), seed=1,
+                   max_signals=20000)
     without = run(src, preset("default"), seed=1, max_signals=20000)
     assert np.median(with_cap.snapshot.thresholds) <= cap
     assert np.median(without.snapshot.thresholds) > 15
