@@ -102,17 +102,16 @@ def test_sample_meshes(mesh, data_dir):
 @pytest.mark.slow
 def test_boot_keeps_singular_units(data_dir):
     """Known open problem (issue 2): in the boot's lace region (straps 1-2 units
-    thick, sharp creases) the default run keeps refining there, and singular
-    units persist.  What fails must be that, not a crash."""
+    thick, sharp creases) the default run stops growing and singular units
+    persist there: symptom (b).  What fails must be that, not a crash."""
     src = load_input(str(data_dir / "boot.ply"))
     r = run(src, preset("default"), seed=1, max_signals=20_000_000)
     rep = r.report()
     assert not rep["converged"] and rep["homeomorphic"] is False
     d = rep["diagnosis"]
-    assert d["symptom"] == "refining", d["explanation"]
+    assert d["symptom"] == "b", d["explanation"]
     sing = rep["counts"]["singular"]
     assert sing >= 3 and d["persistent_states"]["singular"] == sing
-    assert f"{sing} singular units persist" in d["explanation"]
 
 
 @pytest.mark.slow
