@@ -141,7 +141,9 @@ def test_jitter_moves_samples_in_their_tangent_plane():
     rad = src.scale
     X0, _, S0, _ = src.sample_full(5000, np.random.default_rng(3))
     X1, _, S1, _ = src.sample_full(5000, np.random.default_rng(3), jitter=1.0)
-    np.testing.assert_array_equal(S0, S1)
+    # the same samples; jittered signals carry no spacing (they are fresh points of
+    # each sample's disk, so r_min_local does not bound them)
+    assert (S0 > 0).all() and (S1 == 0).all()
     off = X1 - X0
     r0 = np.linalg.norm(X0 - c, axis=1)
     assert np.allclose(r0, rad)
