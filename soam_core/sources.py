@@ -82,7 +82,9 @@ class Source:
         ``sample_jitter``) matters only to finite point clouds, see
         :class:`PointSetSource`.  ``weighted`` (the parameter
         ``sample_weights = "area"``) draws a finite sample's points with
-        probability proportional to the area each stands for.  With
+        probability proportional to the area each stands for; ``spread``
+        (``normal_spread``) blends a mesh vertex's normal with a neighbour's.
+        A subclass must accept all of these keywords.  With
         ``jitter = 0`` and ``weighted = False`` it uses ``rng`` exactly as
         ``sample``.
         """
