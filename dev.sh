@@ -13,7 +13,9 @@ venv() {
         "$PY" -m venv "$VENV"
     fi
     "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
-    "$VENV/bin/python" -m pip install -q -e "$1"
+    # setuptools warns on every editable install that a folder named like the package
+    # may shadow it: true of any editable install, and noise for a new user
+    PYTHONWARNINGS="ignore:Editable installation" "$VENV/bin/python" -m pip install -q -e "$1"
 }
 
 apt_packages() {
