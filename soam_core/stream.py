@@ -110,7 +110,10 @@ def run_stream(model: SOAM, source: Source, *, seed=0, batch: int = 2000,
         interval = min_interval_s
         if min_interval_s > 0 and max_overhead > 0:
             interval = max(interval, snap_cost / max_overhead)
-        if not finished and (now - last_yield < interval or (ready is not None and not ready())):
+        # ready() is asked after every batch, even within the interval (a consumer may
+        # sample the model there, as the viewer's chart does)
+        is_ready = ready is None or bool(ready())
+        if not finished and (now - last_yield < interval or not is_ready):
             continue
         t0 = time.perf_counter()
         snap = model.snapshot(triangles=triangles)
