@@ -196,8 +196,11 @@ class PointSetSource(Source):
         return self._tangents
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
+        return self._sample_points(n, rng, jitter, weighted)[1:]
+
+    def _sample_points(self, n, rng, jitter, weighted):
+        """``(idx, X, L, S, N)``: which samples were drawn, and ``sample_full``'s tuple."""
         idx = self._draw(n, rng, weighted)
-        self._last_idx = idx
         L = self.lfs[idx] if self.lfs is not None else np.full(n, np.inf)
         N = self.normals[idx] if self.normals is not None else np.zeros((n, self.ambient_dim))
         X = self.points[idx]
@@ -209,12 +212,12 @@ class PointSetSource(Source):
                 uv = np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
             else:  # uniform on the segment
                 uv = rng.uniform(-1.0, 1.0, (n, 1))
-            uv *= (jitter * self.local_spacing[idx])[:, None]
+            uv *= (jitter * S)[:, None]
             X = X + np.einsum("nk,nkd->nd", uv, self.tangent_frames()[idx])
             # jittered signals are fresh points of each sample's disk: they witness the
             # network everywhere, so the sample's spacing bounds nothing (r_min_local)
             S = np.zeros(n)
-        return X, L, S, N
+        return idx, X, L, S, N
 
     def display_points(self, max_points=20000, seed=0):
         if self.n_points <= max_points:
@@ -240,25 +243,22 @@ class MeshSource(PointSetSource):
             self.normals = vertex_normals(V, F)
         self.sampling = sampling
         if sampling == "surface":
-            W = self.points
-            a = W[F[:, 1]] - W[F[:, 0]]
-            b = W[F[:, 2]] - W[F[:, 0]]
-            area = 0.5 * np.linalg.norm(np.cross(a, b), axis=1) if W.shape[1] == 3 else \
-                0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1) - (a * b).sum(1) ** 2))
+            area = self.triangle_areas()
             self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
 
-    def point_areas(self):
-        """(n,) a third of each vertex's one-ring area: the area it stands for."""
+    def triangle_areas(self) -> np.ndarray:
+        """(faces,) each triangle's area in working coordinates (valid in any R^d)."""
         W, F = self.points, self.faces
         a = W[F[:, 1]] - W[F[:, 0]]
         b = W[F[:, 2]] - W[F[:, 0]]
         if W.shape[1] == 3:
-            area = 0.5 * np.linalg.norm(np.cross(a, b), axis=1)
-        else:
-            area = 0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1)
-                                            - (a * b).sum(1) ** 2))
-        return np.bincount(F.ravel(), weights=np.repeat(area / 3.0, 3),
+            return 0.5 * np.linalg.norm(np.cross(a, b), axis=1)
+        return 0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1) - (a * b).sum(1) ** 2))
+
+    def point_areas(self):
+        """(n,) a third of each vertex's one-ring area: the area it stands for."""
+        return np.bincount(self.faces.ravel(), weights=np.repeat(self.triangle_areas() / 3.0, 3),
                            minlength=self.n_points)
 
     _ring = None
@@ -278,9 +278,9 @@ class MeshSource(PointSetSource):
         # a mesh's vertices are drawn as they are (the paper's protocol), or
         # by the area each stands for; sampling="surface" draws between them
         if self.sampling != "surface":
-            X, L, S, N = super().sample_full(n, rng, weighted=weighted)
+            idx, X, L, S, N = self._sample_points(n, rng, 0.0, weighted)
             if spread > 0 and self.normals is not None:
-                N = self._spread_normals(X, N, n, rng, spread)
+                N = self._spread_normals(idx, N, rng, spread)
             return X, L, S, N
         X, L, F, w = self._surface(n, rng)
         N = np.zeros_like(X)
@@ -295,11 +295,11 @@ class MeshSource(PointSetSource):
         X, L, _, _ = self._surface(n, rng)
         return X, L
 
-    def _spread_normals(self, X, N, n, rng, spread):
-        """Each drawn vertex's normal blended with a random neighbour's by a
-        uniform fraction in [0, spread]: the vertex stays where it is, and at a
-        sharp crease the normals between the two faces' get witnesses too."""
-        idx = self._last_idx
+    def _spread_normals(self, idx, N, rng, spread):
+        """The normals ``N`` of the drawn vertices ``idx``, each blended with a random
+        neighbour's by a uniform fraction in [0, spread]: the vertex stays where it
+        is, and at a sharp crease the normals between the two faces' get witnesses too."""
+        n = len(idx)
         indptr, nb = self._neighbours()
         deg = indptr[idx + 1] - indptr[idx]
         pick = rng.random(n)
