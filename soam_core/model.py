@@ -334,7 +334,6 @@ class SOAM:
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
         ip[K.I_GRIDD] = self._grid_d
         ip[K.I_HOLE_WINS] = p.hole_wins
-        ip[K.I_RIM_N] = self._mark_rims() if (self.boundary_stable_ and p.hole_loop > 0) else 0
 
         return fp, ip
 
@@ -418,9 +417,14 @@ class SOAM:
             raise ValueError("lfs, spacing and normals must have one row per signal")
         st = self._st
         k, n = 0, len(X)
+        check_rims = bool(self.boundary_stable_ and self._p.hole_loop > 0)
+        rims = None  # units on short boundary loops, counted before a chunk
         while k < n:
             fp, ip = self._packed_params()
             ip[K.I_STOP] = int(stop_on_convergence)
+            if rims is None:
+                rims = self._mark_rims() if check_rims else 0
+            ip[K.I_RIM_N] = rims
             # bounded chunks so the grid follows the network's density
             stop = min(n, k + 20000)
             k, status = K.run_signals(X, L, S, N, k, stop, fp, ip, st["pos"], st["firing"], st["thr"],
@@ -428,6 +432,7 @@ class SOAM:
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
                                       st["cnt"], st["unrm"], st["lt"], st["hw"], st["rim"])
+            rims = None
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
             elif status == K.STATUS_NEED_DEGREE:
@@ -435,10 +440,11 @@ class SOAM:
             else:
                 self._regrid()
                 if status == K.STATUS_CONVERGED:
-                    if self.boundary_stable_ and self._p.hole_loop > 0 and self._mark_rims():
-                        # a hole opened within the batch: not converged after all
-                        st["cnt"][K.C_STABLESINCE] = -1
-                        continue
+                    if check_rims:
+                        rims = self._mark_rims()  # also what the next chunk starts from
+                        if rims:  # a hole opened within the chunk: not converged after all
+                            st["cnt"][K.C_STABLESINCE] = -1
+                            continue
                     break
         return k
 
