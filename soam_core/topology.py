@@ -350,14 +350,20 @@ def analyse(n_vertices: int, edges: np.ndarray, triangles: np.ndarray | None, di
                     all(c.closed for c in comps), tuple(comps))
 
 
-def _links(n, t) -> np.ndarray:
-    """Per vertex: True if its link (the edges opposite it) is neither one path
-    nor one cycle (vertices on no triangle: False)."""
+def _opposite_edges(n, t):
+    """``(starts, opp)``: the edges opposite each vertex in its triangles (for a in
+    (a, b, c): (b, c)), grouped by vertex; vertex v's are ``opp[starts[v]:starts[v+1]]``."""
     v = t.ravel()
     opp = np.stack([t[:, [1, 2]], t[:, [2, 0]], t[:, [0, 1]]], axis=1).reshape(-1, 2)
     order = np.argsort(v, kind="stable")
     starts = np.searchsorted(v[order], np.arange(n + 1))
-    return _link_check(starts, np.ascontiguousarray(opp[order]))
+    return starts, np.ascontiguousarray(opp[order])
+
+
+def _links(n, t) -> np.ndarray:
+    """Per vertex: True if its link (the edges opposite it) is neither one path
+    nor one cycle (vertices on no triangle: False)."""
+    return _link_check(*_opposite_edges(n, t))
 
 
 @njit(cache=True)
@@ -399,13 +405,7 @@ def _link_check(starts, opp):
 def _fans_connected(n, t, label, nc) -> np.ndarray:
     """Per component: every vertex's link (opposite edges) is one connected piece."""
     ok = np.ones(nc, dtype=bool)
-    # opposite edge of v in triangle (a,b,c): for a -> (b,c), etc.
-    v = t.ravel()
-    opp = np.stack([t[:, [1, 2]], t[:, [2, 0]], t[:, [0, 1]]], axis=1).reshape(-1, 2)
-    order = np.argsort(v, kind="stable")
-    v, opp = v[order], opp[order]
-    starts = np.searchsorted(v, np.arange(n + 1))
-    bad = _fan_check(starts, opp)
+    bad = _fan_check(*_opposite_edges(n, t))
     if bad.any():
         ok[np.unique(label[np.nonzero(bad)[0]])] = False
     return ok
