@@ -66,18 +66,26 @@ class _Progress:
         self.every = every
         self.last = 0.0
 
-    def __call__(self, model, elapsed):
+    def _due(self) -> bool:
+        """On a terminal, and at least ``every`` seconds since the last line."""
         if not self.tty:
-            return
+            return False
         now = time.perf_counter()
         if now - self.last < self.every:
-            return
+            return False
         self.last = now
+        return True
+
+    def _line(self, model) -> str:
         c = model.counts_
         states = " ".join(f"{n}:{int(c[i])}" for i, n in enumerate(self.SHORT) if c[i])
+        return f"{model.n_signals_:>11,} signals  {model.n_units_:>6} units  {states}"
+
+    def __call__(self, model, elapsed):
+        if not self._due():
+            return
         rate = model.n_signals_ / elapsed if elapsed > 0 else 0
-        self.stream.write(f"\r\033[K{model.n_signals_:>11,} signals  {model.n_units_:>6} units  "
-                          f"{states}  {rate / 1000:,.0f}k signals/s")
+        self.stream.write(f"\r\033[K{self._line(model)}  {rate / 1000:,.0f}k signals/s")
         self.stream.flush()
 
     def close(self):
@@ -264,17 +272,11 @@ class _TrackProgress(_Progress):
         self.n_frames = n_frames
 
     def __call__(self, model, elapsed, frame, info):
-        if not self.tty:
+        if not self._due():
             return
-        now = time.perf_counter()
-        if now - self.last < self.every:
-            return
-        self.last = now
-        c = model.counts_
-        states = " ".join(f"{n}:{int(c[i])}" for i, n in enumerate(self.SHORT) if c[i])
         done = "" if info["first"] is None else f"  re-converged after {info['first']:,}"
         self.stream.write(f"\r\033[Kframe {frame + 1}/{self.n_frames}{done}  "
-                          f"{model.n_signals_:>11,} signals  {model.n_units_:>6} units  {states}")
+                          f"{self._line(model)}")
         self.stream.flush()
 
 
