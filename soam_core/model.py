@@ -10,7 +10,7 @@ from . import _kernels as K
 from .params import SOAMParams
 from .snapshot import Snapshot
 from .states import N_STATES
-from .topology import triangles_from_edges
+from .topology import short_boundary_loops, triangles_from_edges
 
 __all__ = ["SOAM", "NotFittedError"]
 
@@ -281,8 +281,6 @@ class SOAM:
         on an open input such a loop is a small hole in the network, not the
         input's border (a border that short is below the network's resolution,
         and refining its units resolves it into a longer loop).  Returns the count."""
-        from .topology import short_boundary_loops
-
         st = self._st
         hi = int(st["cnt"][K.C_HIWATER])
         rim = st["rim"]

@@ -20,7 +20,7 @@ from .params import SOAMParams
 from .snapshot import Snapshot
 from .sources import Source
 from .states import STATE_NAMES, UnitState
-from .topology import Topology, analyse, homeomorphic, orient_triangles
+from .topology import Topology, analyse, homeomorphic, orient_triangles, short_boundary_loops
 
 __all__ = ["make_model", "feed", "run", "finish", "RunResult", "RunState", "start_run", "advance",
            "finish_run", "topology_text"]
@@ -223,8 +223,6 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     verified = bool(snap.n_units > 0 and fresh.all() and stable.all())
     if verified and bstable and params.hole_loop > 0 and params.dim == 2:
         # a short loop of boundary edges is a hole, not the border (see hole_loop)
-        from .topology import short_boundary_loops
-
         verified = not short_boundary_loops(snap.n_units, snap.edges, params.hole_loop).any()
     converged = bool(model.converged_ and verified)
     if params.dim == 2:
