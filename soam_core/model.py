@@ -245,15 +245,18 @@ class SOAM:
             new[:, :Kd] = st[k]
             st[k] = new
 
-    def _mean_edge_length(self) -> float:
-        st = self._st
-        hi = st["cnt"][K.C_HIWATER]
-        nbr = st["nbr"][:hi]
+    def _slot_pairs(self):
+        """``(i, j)``: every edge of the network as unit slots, in both directions."""
+        nbr = self._st["nbr"][:self._st["cnt"][K.C_HIWATER]]
         i, a = np.nonzero(nbr >= 0)
+        return i, nbr[i, a]
+
+    def _mean_edge_length(self) -> float:
+        i, j = self._slot_pairs()
         if len(i) == 0:
             return 0.0
-        j = nbr[i, a]
-        return float(np.linalg.norm(st["pos"][i] - st["pos"][j], axis=1).mean())
+        pos = self._st["pos"]
+        return float(np.linalg.norm(pos[i] - pos[j], axis=1).mean())
 
     def _regrid(self, force: bool = False) -> None:
         st = self._st
@@ -285,9 +288,7 @@ class SOAM:
         hi = int(st["cnt"][K.C_HIWATER])
         rim = st["rim"]
         rim[:] = 0
-        nbr = st["nbr"][:hi]
-        i, a = np.nonzero(nbr >= 0)
-        j = nbr[i, a]
+        i, j = self._slot_pairs()
         keep = i < j
         if not keep.any():
             return 0
