@@ -44,7 +44,7 @@ from .topology import Topology, analyse, homeomorphic, orient_triangles
 
 __all__ = ["marching_tetrahedra", "ImplicitFrame", "Reframed", "RigidFrame", "TrackSource",
            "MORPHS", "make_morph", "load_sequence", "FrameReadout", "TrackResult", "track",
-           "NEVER"]
+           "frame_params", "NEVER"]
 
 #: ``convergence_hold`` given to the network while tracking, so that the kernel
 #: never stops a batch at convergence: frames advance by signals, not by state.
@@ -600,15 +600,38 @@ def _lag(positions, tree):
 #: tracking's stranded-unit rule: a unit that has not won for this many times
 #: the unit count (signals) is removed (``reaper="units"``)
 REAP_PER_UNIT = 40
+#: tracking's η_stable from the second frame on (see :func:`track`)
+FOLLOW = 0.05
 #: a frame has settled when re-converged with the units' median distance from
 #: its surface at most this times R
 SETTLE_TOL = 0.1
 
 
+def frame_params(p: SOAMParams, n_units: int, *, reaper: str = "units",
+                 reap_per_unit: float = REAP_PER_UNIT, follow: float = FOLLOW) -> SOAMParams:
+    """The parameters a tracking network runs with on a frame after the first.
+
+    ``reaper="units"`` lowers the inactivity limit to ``reap_per_unit`` ×
+    ``n_units`` signals (at least 1,000, never above the parameter, and never
+    when it is 0), so that units stranded where the surface was go after a
+    few tens of wins' worth of signals.  ``follow`` is the stable winners'
+    learning rate η_stable (when above the parameter's): with η_stable = 0 a
+    stable unit never moves, so a stable network follows a moving surface
+    only where edge flips break it (see :func:`track`).
+    """
+    over = {}
+    if reaper == "units" and p.inactivity_limit > 0:
+        over["inactivity_limit"] = int(min(p.inactivity_limit,
+                                           max(1000, reap_per_unit * n_units)))
+    if follow > p.eta_stable:
+        over["eta_stable"] = float(follow)
+    return p.replace(**over) if over else p
+
+
 def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 0,
           signals_per_frame: int = 300_000, first_frame_signals: int = 5_000_000,
           batch: int = 5_000, reaper: str = "units", reap_per_unit: float = REAP_PER_UNIT,
-          settle_tol: float = SETTLE_TOL,
+          settle_tol: float = SETTLE_TOL, follow: float = FOLLOW,
           progress: Callable[[object, float, int, dict], None] | None = None,
           stop: Callable[[], bool] | None = None) -> TrackResult:
     """One network, never reset, fed ``signals_per_frame`` signals of each frame in turn.
@@ -662,10 +685,10 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         end = start + int(signals_per_frame if k else first_frame_signals)
         state.max_signals = end
         removals0 = _removals(state.model) if state.signals else 0
-        if reaper == "units" and k > 0 and p.inactivity_limit > 0:  # 0: never reap
-            m = state.model
-            lim = int(min(p.inactivity_limit, max(1000, reap_per_unit * m.n_units_)))
-            m.set_params(params=p.replace(inactivity_limit=lim))
+        if k > 0:
+            state.model.set_params(params=frame_params(p, state.model.n_units_, reaper=reaper,
+                                                       reap_per_unit=reap_per_unit,
+                                                       follow=follow))
         info = {"frame": k, "first": None, "first_topo": None, "unvisited": None,
                 "cleared": None, "settled": None}
         tree = _surface_tree(source.frame)
