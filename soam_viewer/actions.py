@@ -189,7 +189,8 @@ class ActionsMixin:
         m = mb.addMenu("&File")
         m.addAction(A["open"])
         m.addActions([A["open_session"], A["save_session"]])
-        m.addSeparator()
+        sep = m.addSeparator()
+        self._build_tracking_menu(m, sep)
         for k in ("save_network", "save_report", "screenshot", "screenshot_window", "record",
                   "chart_png", "chart_csv"):
             m.addAction(A[k])

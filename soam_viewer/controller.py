@@ -30,6 +30,7 @@ from soam_core.runner import RunResult, finish, make_model
 from soam_core.snapshot import Snapshot
 from soam_core.stream import run_stream
 from soam_core.topology import Topology, analyse
+from soam_core.tracking import TrackSource, frame_params, load_sequence, make_morph
 
 __all__ = ["Frame", "RunWorker", "RunController", "MAX_SPEED", "SPEEDS"]
 
@@ -44,6 +45,8 @@ FLAT_OUT_BATCH = 10_000
 #: After convergence, a resumed run is stopped again after this many signals if the
 #: network stays converged (e.g. Play pressed with nothing changed).
 RESUME_GRACE = 50_000
+#: tracking: signals per frame when the frames play (as soam track's default)
+DEFAULT_SIGNALS_PER_FRAME = 300_000
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,11 @@ class Frame:
     link_types: np.ndarray | None = None
     result: RunResult | None = None
     emitted_at: float = field(default_factory=time.perf_counter)
+    #: tracking (a TrackSource): the frame the signals come from, the signals at
+    #: which it began, and every frame change so far as (signals, frame)
+    track_frame: int = -1
+    frame_start: int = 0
+    frame_marks: tuple = ()
 
 
 def _fitted(model) -> bool:
@@ -113,6 +121,13 @@ class RunWorker(QtCore.QThread):
         self.result: RunResult | None = None
         self.error: str | None = None
         self.signals_fed = 0  # for benchmarks: read without the lock (int is atomic)
+        # tracking a TrackSource: the frame changes between batches, in this thread
+        self.tracking = isinstance(source, TrackSource)
+        self._pending_frame: int | None = None
+        self._frames_playing = False
+        self.signals_per_frame = DEFAULT_SIGNALS_PER_FRAME
+        self.frame_start = 0
+        self.frame_marks: list[tuple[int, int]] = []
         self.topology_seconds = 0.0
         self.finish_seconds = 0.0
 
@@ -149,6 +164,59 @@ class RunWorker(QtCore.QThread):
         with self._cv:
             self._speed = int(speed)
             self._cv.notify_all()
+
+    def set_track_frame(self, k: int) -> None:
+        """Tracking: the signals come from frame ``k`` from the next batch on."""
+        with self._cv:
+            self._pending_frame = int(k)
+            self._cv.notify_all()
+
+    def set_frames_playing(self, on: bool, signals_per_frame: int | None = None) -> None:
+        """Tracking: move on to the next frame every ``signals_per_frame`` signals."""
+        with self._cv:
+            self._frames_playing = bool(on)
+            if signals_per_frame:
+                self.signals_per_frame = int(signals_per_frame)
+            self._cv.notify_all()
+
+    @property
+    def frames_playing(self) -> bool:
+        return self._frames_playing
+
+    def _track_step(self, model) -> None:
+        """Between batches (this thread): change the frame if asked, or if the
+        frames play and this one has had its signals."""
+        if not self.tracking:
+            return
+        src = self.source
+        n = int(model.n_signals_) if _fitted(model) else 0
+        with self._cv:
+            k, self._pending_frame = self._pending_frame, None
+        if k is None and self._frames_playing and src.index < len(src) - 1 \
+                and n - self.frame_start >= self.signals_per_frame \
+                and (src.index > 0 or model.converged_):  # as soam track: the first
+            k = src.index + 1                                # frame until it converges
+        if k is None or k == src.index or not 0 <= k < len(src):
+            return
+        src.set_frame(k)
+        self.frame_start = n
+        self.frame_marks.append((n, k))
+        if _fitted(model):
+            self._apply_params(model)
+
+    def _apply_params(self, model) -> None:
+        """The parameters, with tracking's own on a frame after the first
+        (soam_core.tracking.frame_params: the reaper's limit, η_stable)."""
+        p = self._params
+        if self.tracking and self.source.index > 0 and _fitted(model):
+            p = frame_params(p, model.n_units_)
+        model.set_params(params=p)
+
+    def _track_info(self) -> dict:
+        if not self.tracking:
+            return {}
+        return {"track_frame": self.source.index, "frame_start": self.frame_start,
+                "frame_marks": tuple(self.frame_marks)}
 
     def set_budget(self, budget: int | None) -> None:
         with self._cv:
@@ -214,7 +282,8 @@ class RunWorker(QtCore.QThread):
         command waits (pause, quit, parameters, a step, details), which must never
         wait for the GUI's next drawn frame."""
         return bool(self._taken or self._quit or not self._playing or self._steps
-                    or self._pending is not None or self._want_details)
+                    or self._pending is not None or self._want_details
+                    or self._pending_frame is not None)
 
     def _ready_and_sample(self, model) -> bool:
         """Flat out, the stream asks this between batches (in this thread): the chart
@@ -226,6 +295,7 @@ class RunWorker(QtCore.QThread):
             n = 0
         if n > self._last_sample:
             self._add_sample(n, np.array(model.counts_))
+        self._track_step(model)
         return self._ready()
 
     def _add_sample(self, signals: int, counts) -> None:
@@ -280,7 +350,8 @@ class RunWorker(QtCore.QThread):
         while True:
             with self._cv:
                 while not (self._quit or self._playing or self._steps or self._pending
-                           or self._want_details or self._calls):
+                           or self._want_details or self._calls
+                           or self._pending_frame is not None):
                     self._cv.wait()
                 calls, self._calls = self._calls, []
             for task in calls:
@@ -293,7 +364,7 @@ class RunWorker(QtCore.QThread):
                 if stepping:
                     self._steps -= 1
                 running = self._playing or stepping
-                details = self._want_details
+                details = self._want_details or self._pending_frame is not None
                 self._want_details = False
                 speed, budget = self._speed, self._budget
             if params is not None:
@@ -302,8 +373,9 @@ class RunWorker(QtCore.QThread):
                 self._params = params
                 send_params = params
             if send_params is not None and not (gen is not None and gen_started):
-                model.set_params(params=send_params)  # no stream suspended: apply directly
+                self._apply_params(model)  # no stream suspended: apply directly
                 send_params = None
+            self._track_step(model)
             if not running:
                 rate_window.clear()
                 if details and _fitted(model):
@@ -311,7 +383,7 @@ class RunWorker(QtCore.QThread):
                     topo, lt = self._details(snap, model)
                     self._serial += 1
                     self._publish(Frame(snap, self.run_id, self._serial, 0.0, topo, lt,
-                                        self.result), sample=False)
+                                        self.result, **self._track_info()), sample=False)
                 continue
             if done:
                 # resumed after the end: run on without stopping until the network changes
@@ -320,13 +392,13 @@ class RunWorker(QtCore.QThread):
                 self.result = None
             flat_out = speed == MAX_SPEED and not stepping
             batch = FLAT_OUT_BATCH if speed == MAX_SPEED else speed
-            stop_conv = resume_from is None
+            stop_conv = resume_from is None and not self.tracking  # tracking goes on
             key = (batch, flat_out, budget, stop_conv)
             if gen is None or key != gen_key:
                 if gen is not None:
                     gen.close()
                 if send_params is not None:
-                    model.set_params(params=send_params)
+                    self._apply_params(model)
                     send_params = None
                 # flat out: a snapshot only once the GUI took the previous one
                 gen = run_stream(model, self.source, seed=rng, batch=batch,
@@ -345,6 +417,8 @@ class RunWorker(QtCore.QThread):
             t0 = time.perf_counter()
             try:
                 if send_params is not None:
+                    if self.tracking and self.source.index > 0 and _fitted(model):
+                        send_params = frame_params(send_params, model.n_units_)
                     snap = gen.send(send_params)  # applied before the next batch
                     send_params = None
                 else:
@@ -396,7 +470,10 @@ class RunWorker(QtCore.QThread):
                 next_topo = time.perf_counter() + max(1.0, cost / self._topo_overhead)
                 self.topology_seconds += cost
             self._serial += 1
-            self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result))
+            self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result,
+                                **self._track_info()))
+            if not flat_out:  # flat out, ready() changes frames after every batch
+                self._track_step(model)
             if finished:
                 self.playing_changed.emit(False)
                 self.run_finished.emit(result)
@@ -417,6 +494,18 @@ class RunWorker(QtCore.QThread):
             gen.close()
 
 
+def _track_source(r: dict) -> TrackSource:
+    """A tracking request's frames: ``track`` = ("morph", name[, base spec]) or
+    ("sequence", [paths])."""
+    kind, *args = r["track"]
+    if kind == "sequence":
+        return load_sequence(list(args[0]), sampling=r.get("sampling", "vertices"),
+                             dim=r.get("dim"))
+    name = args[0]
+    base = sc.load_input(args[1], dim=r.get("dim")) if len(args) > 1 and args[1] else None
+    return make_morph(name, base, frames=r.get("frames"))
+
+
 class _Loader(QtCore.QThread):
     """Load an input off the GUI thread (meshes need their LFS computed)."""
 
@@ -430,8 +519,11 @@ class _Loader(QtCore.QThread):
     def run(self) -> None:
         r = self.request
         try:
-            src = sc.load_input(r["spec"], sampling=r.get("sampling", "vertices"),
-                                dim=r.get("dim"))
+            if r.get("track") is not None:
+                src = _track_source(r)
+            else:
+                src = sc.load_input(r["spec"], sampling=r.get("sampling", "vertices"),
+                                    dim=r.get("dim"))
         except sc.InputError as e:
             self.failed.emit(str(e), r)
         except Exception as e:  # anything else a reader may raise
@@ -480,6 +572,16 @@ class RunController(QtCore.QObject):
         (if ``autoplay``) play.  The current run keeps going until then."""
         req = {"spec": str(spec), "dim": dim, "sampling": sampling or self.sampling,
                "autoplay": autoplay}
+        self._start_loader(req)
+
+    def load_track(self, track: tuple, *, spec: str, frames: int | None = None,
+                   dim: int | None = None, autoplay: bool = True) -> None:
+        """Load frames to track in the background (``track``: ("morph", name[, base])
+        or ("sequence", [paths])); on success reset and (if ``autoplay``) play."""
+        self._start_loader({"spec": spec, "dim": dim, "sampling": self.sampling,
+                            "autoplay": autoplay, "track": tuple(track), "frames": frames})
+
+    def _start_loader(self, req: dict) -> None:
         if self._loader is not None:  # a newer request supersedes: forget the older
             self._loader.loaded.disconnect()
             self._loader.failed.disconnect()
@@ -538,6 +640,8 @@ class RunController(QtCore.QObject):
         self._stop_worker()
         if self.source is None:
             return
+        if isinstance(self.source, TrackSource) and initial is None:
+            self.source.set_frame(0)  # a new network tracks from the first frame
         self._run_id += 1
         w = RunWorker(self.source, self.params, seed=self.seed, speed=self.speed,
                       budget=self.budget, run_id=self._run_id, initial=initial)

@@ -37,6 +37,7 @@ from .scene import SceneView, accept_local_file_drag, take_dropped_file
 from .status import StatusMixin
 from .style import ViewSettings
 from .tabs import TabsMixin
+from .tracking_mode import TrackingMixin
 from .wheel import WheelGuard, guard_wheel
 
 __all__ = ["MainWindow", "SHORTCUTS"]
@@ -46,7 +47,7 @@ SNAPSHOT_S_PER_UNIT = 2e-6
 
 
 class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixin,
-                 TimelineMixin, QtWidgets.QMainWindow):
+                 TimelineMixin, TrackingMixin, QtWidgets.QMainWindow):
     """SOAM Explorer.  ``MainWindow(input_spec)`` opens ready to play."""
 
     def __init__(self, input_spec: str | None = None, *, params: sc.SOAMParams | None = None,
@@ -131,6 +132,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self.resizeDocks([self.chart_dock, self.info_dock], [540, 400], QtCore.Qt.Horizontal)
         self.resizeDocks([self.chart_dock], [270], QtCore.Qt.Vertical)
 
+        self._timeline_layout.addWidget(self._build_tracking_bar())
         self._timeline_layout.addWidget(self._build_timeline())
 
         # ---- actions, toolbar, menus, status bar
@@ -147,6 +149,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         c.source_loaded.connect(self._on_source_loaded)
         c.load_failed.connect(lambda msg: self.show_error("Cannot open the input", msg))
         c.run_started.connect(self._on_run_started)
+        c.run_started.connect(self._on_tracking_run_started)
         c.run_finished.connect(self._on_run_finished)
         c.run_failed.connect(self._on_run_failed)
         c.playing_changed.connect(self._on_playing_changed)
@@ -209,6 +212,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self.projection_box.addItems(modes)
         self.projection_box.setEnabled(len(modes) > 1)
         self.scene.set_source(src, modes[0])
+        self._on_tracking_source(src)
         up = self.auto_up_axis()
         if up != self.scene.up_axis or up == "y":
             self.scene.set_up_axis(up)
@@ -361,6 +365,7 @@ class MainWindow(ActionsMixin, TabsMixin, StatusMixin, ExportsMixin, DialogsMixi
         self._drawn = f
         if f.topology is not None:
             self._topology = (f.snapshot.signals, f.topology)
+        self._update_tracking(f)  # before drawing: the caption goes into a movie frame
         try:
             self.scene.show_frame(f)
         except Exception as e:  # the numbers below must not go stale with the picture

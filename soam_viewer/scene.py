@@ -111,6 +111,7 @@ class SceneView(QtWidgets.QWidget):
         self.plotter.remove_all_lights()
         self.plotter.add_light(pv.Light(light_type="headlight"))
         self.recorder = None  # export.MovieRecorder while recording
+        self.caption_note = ""  # a second caption line (tracking: the frame and its χ)
         self.up_axis = "z"
         self.projection: P.Projection | None = None
         self.source = None
@@ -236,7 +237,23 @@ class SceneView(QtWidgets.QWidget):
         txt = f"{self.source.name}  (R^{d})"
         if d > 3:
             txt += f"  shown through {self.projection.mode}"
+        if self.caption_note:
+            txt += "\n" + self.caption_note
         self._caption.SetText(0, txt)
+
+    def set_caption_note(self, text: str) -> None:
+        """A second line under the input's name (drawn, and recorded, with the view)."""
+        if text != self.caption_note:
+            self.caption_note = text
+            self._update_caption()
+
+    def set_input_points(self, source) -> None:
+        """Show ``source``'s points in the current projection, camera kept (tracking:
+        the frame the signals now come from)."""
+        if self.projection is None:
+            return
+        self._input_points = source.display_points(self.settings.max_input_points, seed=0)
+        self._update_input()
 
     # ------------------------------------------------------------------ frames
     def show_frame(self, frame) -> None:

@@ -104,12 +104,41 @@ class StatsPanel(QtWidgets.QWidget):
         self.plot.addItem(self.cursor, ignoreBounds=True)
         self.plot.scene().sigMouseClicked.connect(self._on_scene_clicked)
         self._dirty = False
+        # tracking: a vertical line at each frame change, labelled with the new frame
+        self.marks: list[tuple[int, int]] = []
+        self._mark_lines: list = []
 
     def clear(self) -> None:
         self.signals = np.zeros(0, dtype=np.int64)
         self.counts = np.zeros((0, 8), dtype=np.int64)
+        self.set_marks([])
         self._dirty = True
         self.refresh()
+
+    def set_marks(self, marks) -> None:
+        """Frame changes of a tracking run: (signals, frame) pairs, one vertical line
+        each, labelled with the frame (1-based) the signals come from after it."""
+        marks = [(int(s), int(k)) for s, k in marks]
+        if marks == self.marks:
+            return
+        for line in self._mark_lines[len(marks):]:
+            self.plot.removeItem(line)
+        del self._mark_lines[len(marks):]
+        self.marks = marks
+        for i, (sig, k) in enumerate(marks):
+            if i < len(self._mark_lines):
+                line = self._mark_lines[i]
+            else:
+                line = pg.InfiniteLine(angle=90, movable=False,
+                                       pen=pg.mkPen("#505050", width=1,
+                                                    style=QtCore.Qt.DashLine),
+                                       label="", labelOpts={"position": 0.95,
+                                                            "color": "#303030"})
+                line.setZValue(10)
+                self.plot.addItem(line, ignoreBounds=True)
+                self._mark_lines.append(line)
+            line.setValue(float(sig))
+            line.label.setFormat(f"frame {k + 1}")
 
     def append(self, samples) -> None:
         """Add (signals, counts(8)) samples (in order)."""
