@@ -12,6 +12,7 @@ in at most 30 % of a fresh run's signals.
 
     nice -n 10 python benchmarks/tracking.py [--seeds 2] [--spf 300000] [--frames 5]
         [--morphs rigid:torus,rigid:sphere,torus-fill,spheres-merge] [--reaper units|fixed]
+        [--follow 0.05]
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import statistics
 import time
 
 from soam_core import load_input, preset
-from soam_core.tracking import TrackSource, make_morph, track
+from soam_core.tracking import FOLLOW, TrackSource, make_morph, track
 
 
 def morph(spec: str, frames: int, step: float, turn: float):
@@ -39,11 +40,13 @@ def main(argv=None) -> int:
     ap.add_argument("--turn", type=float, default=0.0)
     ap.add_argument("--morphs", default="rigid:torus,rigid:sphere,torus-fill,spheres-merge")
     ap.add_argument("--reaper", choices=("units", "fixed"), default="units")
+    ap.add_argument("--follow", type=float, default=FOLLOW,
+                    help="η_stable while tracking (0: stable units stay put, as before)")
     ap.add_argument("--no-fresh", action="store_true", help="skip the fresh runs")
     a = ap.parse_args(argv)
     p = preset("default")
     print(f"signals per frame {a.spf:,}, {a.frames} frames, reaper {a.reaper}, "
-          f"rigid step {a.step} (R = {p.R}), turn {a.turn}°")
+          f"rigid step {a.step} (R = {p.R}), turn {a.turn}°, follow {a.follow}")
     print(f"{'morph':<18} {'seed':>4} {'frame':>5} {'ref χ/c':>7} {'tracked':>9} {'fresh':>9} "
           f"{'ratio':>6} {'settled':>9} {'homeo t/f':>9} {'cleared':>8} {'reaped':>6} {'lag':>5}")
     summary = {}
@@ -52,7 +55,8 @@ def main(argv=None) -> int:
         ratios, sratios, done, total, homeo = [], [], 0, 0, 0
         for seed in range(1, a.seeds + 1):
             src = morph(spec, a.frames, a.step, a.turn)
-            res = track(src, p, seed=seed, signals_per_frame=a.spf, reaper=a.reaper)
+            res = track(src, p, seed=seed, signals_per_frame=a.spf, reaper=a.reaper,
+                        follow=a.follow)
             for r in res.frames:
                 fresh = None
                 if not a.no_fresh:

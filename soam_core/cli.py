@@ -26,6 +26,7 @@ from .io import SAMPLINGS, InputError, check_dim, load_input
 from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 from .states import STATE_NAMES
+from .tracking import FOLLOW
 
 EXIT_CONVERGED, EXIT_BUDGET, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_MAX_SIGNALS = 5_000_000
@@ -283,7 +284,8 @@ class _TrackProgress(_Progress):
 TRACK_COLUMNS = ("frame", "name", "time", "start", "signals", "reconverged", "readout_at",
                  "stable", "units", "euler", "orientable", "components", "genus", "ref_euler",
                  "ref_orientable", "ref_components", "ref_genus", "homeomorphic",
-                 "unvisited_at_change", "cleared", "reaped", "lag_median", "lag_max", "settled")
+                 "unvisited_at_change", "cleared", "reaped", "lag_median", "lag_max", "settled",
+                 "gap", "followed")
 
 
 def _table_csv(rows) -> str:
@@ -304,6 +306,8 @@ def cmd_track(args) -> int:
     if args.signals_per_frame < 1:
         raise ParameterError(f"--signals-per-frame: must be at least 1, got "
                              f"{args.signals_per_frame}")
+    if not 0.0 <= args.follow <= 1.0:
+        raise ParameterError(f"--follow: a learning rate in [0, 1], got {args.follow:g}")
     if args.first_frame_signals is not None and args.first_frame_signals < 1:
         raise ParameterError(f"--first-frame-signals: must be at least 1, got "
                              f"{args.first_frame_signals}")
@@ -321,7 +325,8 @@ def cmd_track(args) -> int:
     with _Interrupts() as interrupts:
         try:
             res = track(source, params, seed=args.seed, signals_per_frame=args.signals_per_frame,
-                        first_frame_signals=first, reaper=args.reaper, progress=progress,
+                        first_frame_signals=first, reaper=args.reaper, follow=args.follow,
+                        progress=progress,
                         stop=interrupts)
         finally:
             progress.close()
@@ -436,6 +441,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="units (default): from the second frame, units that have not won for "
                    "40 × the unit count signals are removed; fixed: the inactivity_limit "
                    "parameter")
+    t.add_argument("--follow", type=float, default=FOLLOW, metavar="ETA",
+                   help="from the second frame, stable units still move towards their "
+                   "signals at this η_stable (if above the parameter's), so the network "
+                   "follows the surface (default %(default)s; 0 = as the parameter)")
     t.add_argument("--dim", type=int, choices=(1, 2), help="manifold dimension")
     t.add_argument("--preset", default="default", choices=tuple(PRESETS))
     t.add_argument("--params", metavar="FILE.json", help="parameters from a JSON file")

@@ -44,7 +44,7 @@ from .topology import Topology, analyse, homeomorphic, orient_triangles
 
 __all__ = ["marching_tetrahedra", "ImplicitFrame", "Reframed", "RigidFrame", "TrackSource",
            "MORPHS", "make_morph", "load_sequence", "FrameReadout", "TrackResult", "track",
-           "frame_params", "NEVER"]
+           "frame_params", "frame_gap", "follow_rate", "unit_positions", "NEVER"]
 
 #: ``convergence_hold`` given to the network while tracking, so that the kernel
 #: never stops a batch at convergence: frames advance by signals, not by state.
@@ -537,6 +537,9 @@ class FrameReadout:
     lag_max: float     # units): median and largest
     settled: int | None  # signals into the frame until re-converged with a median lag
     #                      of at most settle_tol × R, None if never
+    gap: float = 0.0  # at the change: the rise of the signals' median distance from
+    #                   their nearest unit, previous frame's to this one's (working units)
+    followed: bool = False  # stable units followed the surface on this frame
 
     def row(self) -> dict:
         d = dict(self.__dict__)
@@ -602,9 +605,40 @@ def _lag(positions, tree):
 REAP_PER_UNIT = 40
 #: tracking's η_stable from the second frame on (see :func:`track`)
 FOLLOW = 0.05
+#: ... on a frame whose gap (:func:`frame_gap`) is above this times R: 1 working unit
+#: at R = 25 (the rigid and merging frames' gaps were 1.6-4.3, torus-fill's 0.07-0.57)
+FOLLOW_GAP = 0.04
 #: a frame has settled when re-converged with the units' median distance from
 #: its surface at most this times R
 SETTLE_TOL = 0.1
+
+
+def unit_positions(model, d: int) -> np.ndarray:
+    """The live units' positions in R^d (without a normal lift's coordinates)."""
+    return model._st["pos"][model._alive_index(), :d]
+
+
+def frame_gap(units: np.ndarray, old: Source, new: Source, rng, n: int = 2000) -> float:
+    """How far the surface moved, as the network sees it: the median distance of
+    ``n`` signals of ``new`` from their nearest unit (``units``: positions in
+    R^d), minus that of ``old``'s (working units; the network's own
+    quantisation error is the baseline)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.asarray(units)[:, :old.ambient_dim])
+    return float(np.median(tree.query(new.sample(n, rng)[0], k=1)[0])
+                 - np.median(tree.query(old.sample(n, rng)[0], k=1)[0]))
+
+
+def follow_rate(units: np.ndarray, old: Source, new: Source, p: SOAMParams, rng, *,
+                follow: float = FOLLOW, follow_gap: float = FOLLOW_GAP) -> tuple[float, float]:
+    """``(gap, η)`` at a change from frame ``old`` to ``new``: the network's
+    :func:`frame_gap`, and the stable units' learning rate on ``new``:
+    ``follow`` if the gap is above ``follow_gap`` × R (the surface moved), else
+    0 (the parameter's own; a frame that barely moves is left to the ordinary
+    transitions, where following would only unsettle a network that still fits)."""
+    gap = frame_gap(units, old, new, rng)
+    return gap, (follow if follow > p.eta_stable and gap > follow_gap * p.R else 0.0)
 
 
 def frame_params(p: SOAMParams, n_units: int, *, reaper: str = "units",
@@ -632,6 +666,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
           signals_per_frame: int = 300_000, first_frame_signals: int = 5_000_000,
           batch: int = 5_000, reaper: str = "units", reap_per_unit: float = REAP_PER_UNIT,
           settle_tol: float = SETTLE_TOL, follow: float = FOLLOW,
+          follow_gap: float = FOLLOW_GAP,
           progress: Callable[[object, float, int, dict], None] | None = None,
           stop: Callable[[], bool] | None = None) -> TrackResult:
     """One network, never reset, fed ``signals_per_frame`` signals of each frame in turn.
@@ -655,6 +690,14 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
     at each frame change (never above the parameter, and never when it is 0),
     so units stranded in
     empty space go after a few tens of wins' worth of signals.
+
+    ``follow``: with the default η_stable = 0 a stable unit never moves, so a
+    stable network follows a moving surface only where edge flips break it,
+    and a rigidly moved input re-converges at whatever moment that flicker
+    happens to stop.  On a frame whose :func:`frame_gap` (how much farther the
+    new frame's signals lie from their nearest unit than the old frame's) is
+    above ``follow_gap`` × R, stable winners move towards their signals at
+    η_stable = ``follow`` instead (:func:`follow_rate`).
 
     Re-convergence is topological, and a network can re-converge before its
     units have caught up with the surface; ``settled`` is the first batch
@@ -685,10 +728,16 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         end = start + int(signals_per_frame if k else first_frame_signals)
         state.max_signals = end
         removals0 = _removals(state.model) if state.signals else 0
+        gap, followed = 0.0, False
         if k > 0:
+            gap, rate = follow_rate(unit_positions(state.model, source.ambient_dim),
+                                    source.frames[k - 1], source.frame, p,
+                                    np.random.default_rng((seed, k)), follow=follow,
+                                    follow_gap=follow_gap)
+            followed = rate > 0
             state.model.set_params(params=frame_params(p, state.model.n_units_, reaper=reaper,
                                                        reap_per_unit=reap_per_unit,
-                                                       follow=follow))
+                                                       follow=rate))
         info = {"frame": k, "first": None, "first_topo": None, "unvisited": None,
                 "cleared": None, "settled": None}
         tree = _surface_tree(source.frame)
@@ -718,7 +767,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
                 else:
                     retry = True
             if info["first"] is not None and info["settled"] is None:
-                pos = m._st["pos"][m._alive_index(), :source.ambient_dim]
+                pos = unit_positions(m, source.ambient_dim)
                 if _lag(pos, tree)[0] <= settle_tol * p.R:
                     info["settled"] = state.signals - start
             if progress is not None:
@@ -748,7 +797,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
             homeomorphic=None if ref is None else bool(ok and homeomorphic(topo, ref)),
             unvisited_at_change=int(info["unvisited"] or 0), cleared=info["cleared"],
             reaped=_removals(m) - removals0, lag_median=lag[0], lag_max=lag[1],
-            settled=info["settled"]))
+            settled=info["settled"], gap=round(gap, 2), followed=followed))
         if state.interrupted:
             break
     state.model.set_params(params=p)

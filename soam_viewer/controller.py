@@ -30,7 +30,8 @@ from soam_core.runner import RunResult, finish, make_model
 from soam_core.snapshot import Snapshot
 from soam_core.stream import run_stream
 from soam_core.topology import Topology, analyse
-from soam_core.tracking import TrackSource, frame_params, load_sequence, make_morph
+from soam_core.tracking import (TrackSource, follow_rate, frame_params, load_sequence,
+                                make_morph, unit_positions)
 
 __all__ = ["Frame", "RunWorker", "RunController", "MAX_SPEED", "SPEEDS"]
 
@@ -125,6 +126,7 @@ class RunWorker(QtCore.QThread):
         self.tracking = isinstance(source, TrackSource)
         self._pending_frame: int | None = None
         self._frames_playing = False
+        self._follow = 0.0  # stable units' learning rate on this frame (follow_rate)
         self.signals_per_frame = DEFAULT_SIGNALS_PER_FRAME
         self.frame_start = 0
         self.frame_marks: list[tuple[int, int]] = []
@@ -198,10 +200,14 @@ class RunWorker(QtCore.QThread):
             k = src.index + 1                                # frame until it converges
         if k is None or k == src.index or not 0 <= k < len(src):
             return
+        old = src.frame
         src.set_frame(k)
         self.frame_start = n
         self.frame_marks.append((n, k))
         if _fitted(model):
+            self._follow = follow_rate(unit_positions(model, src.ambient_dim), old, src.frame,
+                                       self._params,
+                                       np.random.default_rng((self.seed, n)))[1]
             self._apply_params(model)
 
     def _apply_params(self, model) -> None:
@@ -209,7 +215,7 @@ class RunWorker(QtCore.QThread):
         (soam_core.tracking.frame_params: the reaper's limit, η_stable)."""
         p = self._params
         if self.tracking and self.source.index > 0 and _fitted(model):
-            p = frame_params(p, model.n_units_)
+            p = frame_params(p, model.n_units_, follow=self._follow)
         model.set_params(params=p)
 
     def _track_info(self) -> dict:
@@ -418,7 +424,8 @@ class RunWorker(QtCore.QThread):
             try:
                 if send_params is not None:
                     if self.tracking and self.source.index > 0 and _fitted(model):
-                        send_params = frame_params(send_params, model.n_units_)
+                        send_params = frame_params(send_params, model.n_units_,
+                                                   follow=self._follow)
                     snap = gen.send(send_params)  # applied before the next batch
                     send_params = None
                 else:

@@ -177,6 +177,10 @@ class TrackingMixin:
             self.track_slider.blockSignals(True)
             self.track_slider.setValue(k)
             self.track_slider.blockSignals(False)
+            if ref is not None:
+                self.summary_fields["reference"].setText(
+                    f"frame {k + 1}: χ = {ref.euler}, {ref.n_components} component(s)"
+                    + (f", genus {ref.genus}" if ref.genus is not None else ""))
         snap = f.snapshot
         topo = f.topology
         if topo is None and self._topology is not None and self._topology[0] >= f.frame_start:
@@ -199,6 +203,7 @@ class TrackingMixin:
         self.banner.setStyleSheet(f"QLabel#banner {{ background: {bg}; color: white; "
                                   "font-weight: bold; padding: 6px; }")
         self.banner.setVisible(True)
-        self.scene.set_caption_note(f"frame {k + 1}/{len(src)} · network {net}"
-                                    + (f" · {frm}" if frm else ""))
+        # (VTK's caption font has no χ)
+        self.scene.set_caption_note((f"frame {k + 1}/{len(src)} · network {net}"
+                                     + (f" · {frm}" if frm else "")).replace("χ", "chi"))
         self.chart.set_marks(f.frame_marks)

@@ -138,7 +138,8 @@ class StatsPanel(QtWidgets.QWidget):
                 self.plot.addItem(line, ignoreBounds=True)
                 self._mark_lines.append(line)
             line.setValue(float(sig))
-            line.label.setFormat(f"frame {k + 1}")
+            line.label.setFormat(str(k + 1))  # the frame's number: lines may be close
+            line.label.setPosition(0.95 if i % 2 == 0 else 0.85)
 
     def append(self, samples) -> None:
         """Add (signals, counts(8)) samples (in order)."""

@@ -92,6 +92,36 @@ def test_rigid_translation_reconverges_homeomorphic_in_every_frame():
     assert res.frames[-1].lag_median < 0.25 * FAST.R
 
 
+def test_stable_units_follow_a_moving_surface():
+    """With η_stable = 0 a stable network moves only where edge flips break it: after
+    a shift of R/2 its units lag; tracking's η_stable brings them onto the surface."""
+    from soam_core.tracking import follow_rate, frame_params
+
+    p = preset("default")
+    assert p.eta_stable == 0
+    q = frame_params(p, 300, follow=0.05)
+    assert (q.eta_stable, q.inactivity_limit) == (0.05, 12_000)
+    assert frame_params(p, 300, reaper="fixed", follow=0.0) == p
+
+    def run(follow):
+        src = make_morph("rigid", load_input("sphere"), frames=2, step=0.5 * p.R)
+        res = track(src, p, seed=3, signals_per_frame=30_000, follow=follow)
+        assert res.frames[0].reconverged is not None
+        assert res.frames[1].readout_at == 30_000  # measured at the same signal
+        return res
+
+    still, follows = run(0.0), run(0.05)
+    assert follows.frames[1].lag_median < 0.1 * p.R < still.frames[1].lag_median
+    # the network saw the surface move (its signals landed farther from their units)
+    assert follows.frames[1].followed and not still.frames[1].followed
+    assert follows.frames[1].gap > 0.04 * p.R
+    # a frame that did not move: no gap, no following
+    src = follows.source
+    gap, rate = follow_rate(follows.final.snapshot.positions, src.frames[1], src.frames[1], p,
+                            np.random.default_rng(0))
+    assert abs(gap) < 0.04 * p.R and rate == 0.0
+
+
 def test_torus_fill_reports_chi_0_then_2_all_stable(torus_fill):
     res = track(torus_fill, preset("default"), seed=1, signals_per_frame=500_000)
     assert [r.reference["euler"] for r in res.frames] == [0, 0, 2, 2]

@@ -51,8 +51,9 @@ def test_spheres_merge_banner_and_chart_follow_the_frames(make_window, qtbot):
     assert [k for _, k in marks] == [1, 2]
     assert 0 < marks[0][0] < marks[1][0] and marks[1][0] - marks[0][0] >= 60_000
     assert [ln.value() for ln in w.chart._mark_lines] == [float(s) for s, _ in marks]
-    assert w.chart._mark_lines[1].label.format == "frame 3"
-    assert "frame 3/3" in w.scene.caption_note
+    assert w.chart._mark_lines[1].label.format == "3"
+    assert "frame 3: χ = 2, 1 component(s)" in w.summary_fields["reference"].text()
+    assert "frame 3/3 · network chi = 2, 1 component" in w.scene.caption_note
     assert w.errors == []
 
 
