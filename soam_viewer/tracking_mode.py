@@ -194,8 +194,10 @@ class TrackingMixin:
         frm = "" if ref is None else (f"frame's χ = {ref.euler}, {ref.n_components} "
                                       f"component{'s' if ref.n_components != 1 else ''}")
         verdict = ("matches the frame" if same else "settling" if not stable
+                   else "topology not yet computed" if topo is None
                    else "differs from the frame" if ref is not None else "stable")
-        bg = "#1e7b34" if same else "#7a5a00" if not stable else "#b36b00"
+        bg = ("#1e7b34" if same else "#7a5a00" if not stable or topo is None
+              else "#b36b00")
         into = snap.signals - f.frame_start
         self.track_label.setText(f"frame {k + 1} / {len(src)}  ({into:,} signals)")
         self.banner.setText(f"Tracking {src.name}, frame {k + 1}/{len(src)}: network {net}"
