@@ -300,7 +300,71 @@ def _table_csv(rows) -> str:
     return buf.getvalue()
 
 
+#: what a soam track checkpoint keeps of the command line: the frames and the settings
+_TRACK_KEPT = ("input", "morph", "frames", "step", "turn", "sampling", "dim",
+               "signals_per_frame", "first_frame_signals", "reaper", "follow", "seed")
+
+
+def _track_files(args) -> list[dict]:
+    """The identity (path, size, SHA-256; a shape by name) of every input a track run
+    reads, so that a resumed run can tell the frames changed."""
+    from .checkpoint import input_identity
+    from .tracking import _sequence_paths
+
+    if args.morph is None:
+        specs = [str(p) for p in _sequence_paths(list(args.input or []))]
+    else:
+        specs = list(args.input or [])
+    return [input_identity(sp, sampling=args.sampling, dim=args.dim) for sp in specs]
+
+
+def _resume_track(args):
+    """(source, params, resume) from a ``soam track --resume`` checkpoint."""
+    from .checkpoint import CheckpointError, read_checkpoint, restore_run
+    from .tracking import FrameReadout
+
+    path = args.resume
+    header, arrays = read_checkpoint(path)
+    t = header.get("extra", {}).get("track")
+    if not isinstance(t, dict):
+        raise CheckpointError(f"{path}: not a soam track checkpoint (one of soam run continues "
+                              "with soam run --resume)")
+    if args.input or args.morph or args.params or args.set or args.preset != "default":
+        raise ParameterError(f"{path}: --resume takes the frames and the parameters from the "
+                             "checkpoint (give no INPUT, --morph, --preset, --params or --set)")
+    try:
+        for k in _TRACK_KEPT:
+            setattr(args, k, t["args"][k])
+        params = SOAMParams.from_dict(t["params"])
+        rows = [FrameReadout(**r) for r in t["rows"]]
+        next_frame, saved = int(t["next_frame"]), t["files"]
+    except (KeyError, TypeError, ValueError) as e:
+        raise CheckpointError(f"{path}: inconsistent track checkpoint ({e})") from None
+    try:
+        now = _track_files(args)
+    except (OSError, InputError) as e:
+        raise CheckpointError(f"{path}: the run's frames cannot be read: {e}") from None
+    for a, b in zip(now, saved):
+        if a.get("kind") == "file" and (a["size"], a["sha256"]) != (b.get("size"),
+                                                                     b.get("sha256")):
+            raise CheckpointError(f"{path}: the frame file {a['path']} changed since the "
+                                  "checkpoint was written (SHA-256 differs); resume needs the "
+                                  "same frames")
+    if len(now) != len(saved):
+        raise CheckpointError(f"{path}: the run had {len(saved)} frame files, there are now "
+                              f"{len(now)}")
+    source = _track_source(args)
+    if len(source) < next_frame:
+        raise CheckpointError(f"{path}: the run was at frame {next_frame + 1}, but there are "
+                              f"{len(source)} frames")
+    state = restore_run(path, header, arrays, source=source)
+    args.out = args.out or t.get("out")
+    args.checkpoint = args.checkpoint or str(path)
+    return source, params, (state, rows, next_frame)
+
+
 def cmd_track(args) -> int:
+    from .checkpoint import save_checkpoint
     from .tracking import track
 
     if args.signals_per_frame < 1:
@@ -311,23 +375,48 @@ def cmd_track(args) -> int:
     if args.first_frame_signals is not None and args.first_frame_signals < 1:
         raise ParameterError(f"--first-frame-signals: must be at least 1, got "
                              f"{args.first_frame_signals}")
+    resume = None
+    if args.resume:
+        source, params, resume = _resume_track(args)
     out = Path(args.out) if args.out else None
     if out is not None:
         if out.exists() and not out.is_dir():
             raise ExportError(f"{out}: exists and is not a folder")
         if not out.parent.is_dir():
             raise ExportError(f"{out}: folder {out.parent} does not exist")
-    source = _track_source(args)
-    params = _build_params(args, source.dim_hint)
-    check_dim(source, params.dim, source.name)
+    if args.checkpoint and not Path(args.checkpoint).resolve().parent.is_dir():
+        raise ExportError(f"{args.checkpoint}: folder {Path(args.checkpoint).parent} does not "
+                          "exist")
+    if resume is None:
+        source = _track_source(args)
+        params = _build_params(args, source.dim_hint)
+        check_dim(source, params.dim, source.name)
+    files = _track_files(args) if args.checkpoint else []
+    saved = [resume[2] if resume else 0]  # the frame a checkpoint would resume at
+
+    def checkpoint(state, rows, next_frame):
+        """Between two frames: the whole run, to be continued exactly (--resume)."""
+        if not args.checkpoint:
+            return
+        extra = {"track": {"args": {k: getattr(args, k) for k in _TRACK_KEPT},
+                           "files": files, "params": params.to_dict(),
+                           "rows": [dict(r.__dict__) for r in rows], "next_frame": next_frame,
+                           "out": str(out) if out is not None else None}}
+        try:
+            save_checkpoint(args.checkpoint, state, {"kind": "track", "spec": source.name},
+                            extra)
+            saved[0] = next_frame
+        except (OSError, ExportError) as e:
+            print(f"soam: warning: checkpoint not written: {e}", file=sys.stderr)
+
     progress = _TrackProgress(len(source))
     first = DEFAULT_MAX_SIGNALS if args.first_frame_signals is None else args.first_frame_signals
     with _Interrupts() as interrupts:
         try:
             res = track(source, params, seed=args.seed, signals_per_frame=args.signals_per_frame,
                         first_frame_signals=first, reaper=args.reaper, follow=args.follow,
-                        progress=progress,
-                        stop=interrupts)
+                        progress=progress, stop=interrupts, after_frame=checkpoint,
+                        resume=resume)
         finally:
             progress.close()
         if not res.frames:
@@ -361,6 +450,9 @@ def cmd_track(args) -> int:
               + (f"; written to {out}" if out is not None else ""))
         sys.stdout.flush()
     if interrupts.count:
+        if args.checkpoint and Path(args.checkpoint).exists():
+            print(f"  continue with: soam track --resume {args.checkpoint} (from frame "
+                  f"{saved[0] + 1}, the last frame that ran to its end being saved)")
         return EXIT_INTERRUPTED
     return EXIT_CONVERGED if res.all_reconverged else EXIT_BUDGET
 
@@ -455,6 +547,11 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     t.add_argument("--out", metavar="DIR", help="write frames.csv, frames.json and the final "
                    "network.ply there")
+    t.add_argument("--checkpoint", metavar="FILE.npz", help="save the whole run there "
+                   "(atomically) after every frame, so that --resume continues it exactly")
+    t.add_argument("--resume", metavar="FILE.npz", help="continue the run saved in this "
+                   "checkpoint from the frame after the last one it saved (its frames, "
+                   "parameters and settings); it goes on checkpointing to the same file")
     t.set_defaults(func=cmd_track)
     s = sub.add_parser("shapes", help="list the built-in shapes")
     s.set_defaults(func=cmd_shapes)

@@ -37,7 +37,7 @@ import numpy as np
 from . import _kernels as K
 from .io import INPUT_EXTENSIONS, InputError, load_input
 from .params import SOAMParams
-from .runner import RunResult, feed, finish_run, start_run
+from .runner import RunResult, RunState, feed, finish_run, start_run
 from .sources import BOX_SIDE, Source
 from .states import UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
@@ -668,7 +668,9 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
           settle_tol: float = SETTLE_TOL, follow: float = FOLLOW,
           follow_gap: float = FOLLOW_GAP,
           progress: Callable[[object, float, int, dict], None] | None = None,
-          stop: Callable[[], bool] | None = None) -> TrackResult:
+          stop: Callable[[], bool] | None = None,
+          after_frame: Callable[[RunState, list, int], None] | None = None,
+          resume: tuple[RunState, list, int] | None = None) -> TrackResult:
     """One network, never reset, fed ``signals_per_frame`` signals of each frame in turn.
 
     The network has re-converged on the current frame at the first signal at
@@ -703,15 +705,26 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
     units have caught up with the surface; ``settled`` is the first batch
     after it at which the units' median distance from the frame's surface is
     at most ``settle_tol`` × R.
+
+    ``after_frame(state, rows, next_frame)`` is called after every frame that
+    ran to its end (the network between two frames: a checkpoint there
+    continues the run exactly); ``resume = (state, rows, next_frame)`` goes
+    on from such a point (the rows of the frames before it, as
+    :class:`FrameReadout`).
     """
     p = params or SOAMParams()
     if reaper not in ("fixed", "units"):
         raise ValueError(f"reaper must be 'fixed' or 'units', got {reaper!r}")
     stable_states = [UnitState.PATCH] + ([UnitState.BOUNDARY] if p.boundary_stable else [])
     link_ok = [K.LINK_SPHERE] + ([K.LINK_HALF_SPHERE] if p.boundary_stable else [])
-    source.set_frame(0)
-    state = start_run(source, p, seed=seed, max_signals=0, batch=batch)
-    rows: list[FrameReadout] = []
+    if resume is None:
+        source.set_frame(0)
+        state = start_run(source, p, seed=seed, max_signals=0, batch=batch)
+        rows: list[FrameReadout] = []
+        first_k = 0
+    else:
+        state, rows, first_k = resume
+        state.params, rows = p, list(rows)
     t0 = time.perf_counter()
 
     def unvisited(m, start):
@@ -722,7 +735,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         return (m.converged_ and int(sum(c[s] for s in stable_states)) == m.n_units_
                 and unvisited(m, start) == 0 and bool(np.isin(m.link_types_(), link_ok).all()))
 
-    for k in range(len(source)):
+    for k in range(first_k, len(source)):
         source.set_frame(k)
         start = state.signals
         end = start + int(signals_per_frame if k else first_frame_signals)
@@ -800,6 +813,8 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
             settled=info["settled"], gap=round(gap, 2), followed=followed))
         if state.interrupted:
             break
+        if after_frame is not None:
+            after_frame(state, rows, k + 1)
     state.model.set_params(params=p)
     final = finish_run(state)
     return TrackResult(source=source, params=p, seed=seed, signals_per_frame=signals_per_frame,

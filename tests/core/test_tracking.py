@@ -226,3 +226,68 @@ def test_cli_track_writes_the_table_and_the_network(tmp_path, capsys):
     assert rep["frames"][1]["ref_euler"] == 2 and rep["all_reconverged"] is False
     assert (out / "network.ply").stat().st_size > 0
     assert not list(out.glob(".*.part"))
+
+
+def test_track_checkpoint_resumes_exactly(tmp_path, capsys, monkeypatch):
+    """Interrupted in frame 3 of 4, the run continues from its checkpoint after frame 2
+    and ends with the uninterrupted run's table and network, byte for byte."""
+    import soam_core.cli as cli
+
+    args = ["track", "sphere", "--morph", "rigid", "--frames", "4", "--set", "R=35",
+            "--signals-per-frame", "20000", "--seed", "3"]
+    whole = tmp_path / "whole"
+    rc_whole = main(args + ["--out", str(whole)])
+    ck = tmp_path / "track.npz"
+
+    class StopInFrame3(cli._Interrupts):  # "Ctrl-C" 3 batches after the second checkpoint
+        calls = 0
+
+        def __call__(self):
+            if ck.exists() and _frames_in(ck) == 2:
+                StopInFrame3.calls += 1
+                if StopInFrame3.calls > 3:
+                    self.count = 1
+            return self.count > 0
+
+    monkeypatch.setattr(cli, "_Interrupts", StopInFrame3)
+    part = tmp_path / "part"
+    assert main(args + ["--checkpoint", str(ck), "--out", str(part)]) == 130
+    text = capsys.readouterr().out
+    assert f"soam track --resume {ck} (from frame 3" in text
+    assert len((part / "frames.csv").read_text().splitlines()) == 1 + 3  # 2 done, 1 cut
+    monkeypatch.undo()
+    resumed = tmp_path / "resumed"
+    assert main(["track", "--resume", str(ck), "--out", str(resumed)]) == rc_whole
+    assert (resumed / "frames.csv").read_text() == (whole / "frames.csv").read_text()
+    assert (resumed / "network.ply").read_bytes() == (whole / "network.ply").read_bytes()
+    assert _frames_in(ck) == 4  # it went on checkpointing to the same file
+    # a resume takes its frames and parameters from the checkpoint: one line, exit 2
+    assert main(["track", "--resume", str(ck), "--set", "R=30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--resume takes the frames and the parameters" in err[0]
+
+
+def _frames_in(ck):
+    from soam_core.checkpoint import read_checkpoint
+
+    return read_checkpoint(ck)[0]["extra"]["track"]["next_frame"]
+
+
+def test_track_resume_of_changed_frames_is_one_line(tmp_path, capsys):
+    d = tmp_path / "frames"
+    d.mkdir()
+    for k in range(2):
+        _cloud(d / f"f{k}.xyz", _sphere_points(shift=0.1 * k))
+    ck = tmp_path / "seq.npz"
+    assert main(["track", str(d), "--signals-per-frame", "5000", "--first-frame-signals",
+                 "10000", "--checkpoint", str(ck)]) == 1
+    _cloud(d / "f1.xyz", _sphere_points(shift=0.3))
+    capsys.readouterr()
+    assert main(["track", "--resume", str(ck)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "f1.xyz changed since the checkpoint" in err[0]
+    run_ck = tmp_path / "run.npz"
+    assert main(["run", "sphere", "--max-signals", "5000", "--checkpoint", str(run_ck)]) == 1
+    capsys.readouterr()
+    assert main(["track", "--resume", str(run_ck)]) == 2
+    assert "not a soam track checkpoint" in capsys.readouterr().err
