@@ -350,6 +350,7 @@ class RunWorker(QtCore.QThread):
         t_run = 0.0                   # seconds spent playing/stepping
         rate_window: deque = deque()  # (time, signals) for signals/s
         next_topo = 0.0
+        last_topo, topo_cost, was_stable = 0.0, 0.0, False  # tracking's extra topologies
         done = False                  # finished (converged or budget); Play resumes
         resume_from = None            # signals at which a post-convergence resume began
         last_frame_t = 0.0
@@ -469,13 +470,18 @@ class RunWorker(QtCore.QThread):
                 with self._cv:
                     self._playing = False
                     self._steps = 0
-            elif details or stepping or now >= next_topo:
+            elif details or stepping or now >= next_topo or (
+                    # tracking: the banner compares χ as soon as the network is stable again
+                    self.tracking and snap.converged and not was_stable
+                    and now >= last_topo + max(0.2, 5 * topo_cost)):
                 c0 = time.perf_counter()
                 topo, lt = self._details(snap, model)
-                cost = time.perf_counter() - c0
+                topo_cost = time.perf_counter() - c0
                 # topology about once a second, and at most topology_overhead of the time
-                next_topo = time.perf_counter() + max(1.0, cost / self._topo_overhead)
-                self.topology_seconds += cost
+                last_topo = time.perf_counter()
+                next_topo = last_topo + max(1.0, topo_cost / self._topo_overhead)
+                self.topology_seconds += topo_cost
+            was_stable = snap.converged
             self._serial += 1
             self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result,
                                 **self._track_info()))

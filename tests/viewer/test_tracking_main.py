@@ -5,7 +5,6 @@ import imageio_ffmpeg
 import pytest
 
 from soam_core.tracking import TrackSource
-from soam_viewer.controller import MAX_SPEED
 
 pytestmark = pytest.mark.gui
 
@@ -28,7 +27,7 @@ def test_the_file_menu_offers_the_morphs_and_a_sequence(make_window):
 
 def test_spheres_merge_banner_and_chart_follow_the_frames(make_window, qtbot):
     w = make_window(None, autoplay=False)
-    w.controller.set_speed(MAX_SPEED)
+    w.controller.set_speed(5000)
     src = _open(w, qtbot, "spheres-merge", 3)
     assert w.track_bar.isVisible() and w.track_slider.maximum() == 2
     w.track_spf.setValue(60_000)
