@@ -19,6 +19,7 @@ import soam_core as sc
 from soam_core.checkpoint import input_identity, load_checkpoint, save_checkpoint
 from soam_core.export import ExportError
 from soam_core.runner import RunState
+from soam_core.tracking import TrackSource
 
 from .controller import FLAT_OUT_BATCH, _fitted
 
@@ -34,6 +35,9 @@ def save_session(controller, path) -> Path:
     w = controller.worker
     if w is None or controller.source is None:
         raise ExportError(f"{path}: there is no run to save")
+    if isinstance(controller.source, TrackSource):
+        raise ExportError(f"{path}: a tracking run cannot be saved as a session (soam track "
+                          "--checkpoint saves one after every frame)")
     try:
         ident = input_identity(controller.spec, sampling=controller.sampling,
                                dim=controller.params.dim, lfs=True)

@@ -67,6 +67,11 @@ def test_the_slider_moves_the_signals_to_another_frame(make_window, qtbot):
     qtbot.waitUntil(lambda: w._drawn is not None and w._drawn.track_frame == 2,
                     timeout=20_000)
     assert "frame 3/3" in w.banner.text()
+    from soam_core.export import ExportError
+    from soam_viewer import session
+
+    with pytest.raises(ExportError, match="a tracking run cannot be saved as a session"):
+        session.save_session(w.controller, "unused.npz")
     # the input shown is the frame's: the sphere two steps of 12.5 along x on
     assert w.scene._input_points[:, 0].mean() - x0 == pytest.approx(25.0, abs=1.0)
     assert [k for _, k in w._drawn.frame_marks] == [2]
