@@ -851,6 +851,10 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    metavar="NAME=V1[,V2...]",
                    help="set a parameter; several values sweep it, several --set options "
                         "sweep their cartesian product (dim defaults to each input's own)")
+    p.add_argument("--noise", default=None, metavar="S1[,S2...]",
+                   help="Gaussian noise on the signals, standard deviation in working units "
+                        "of the 256 box ([P09] §V.D); several values sweep it (the same as "
+                        "--set noise=S1,S2)")
     p.add_argument("--max-signals", type=_count, default=3_000_000, metavar="N",
                    help="signal budget per run (default: 3,000,000)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
@@ -891,7 +895,10 @@ def main(args: argparse.Namespace) -> int:
             raise BenchUsageError("--workers is for the local pool; a Dask cluster has its own")
         seeds = parse_seeds(args.seeds)
         base = preset(args.preset)
-        psets = parse_sets(args.sets, base)
+        sets = list(args.sets)
+        if getattr(args, "noise", None) is not None:  # --noise S is --set noise=S
+            sets.append(f"noise={args.noise}")
+        psets = parse_sets(sets, base)
         inputs = expand_inputs(args.inputs)
         out = Path(args.out)
         try:

@@ -1,6 +1,6 @@
 """The ``soam`` command line: headless runs, the built-in shapes, batch benchmarks.
 
-    soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--max-signals N]
+    soam run INPUT [--dim 1|2] [--preset NAME] [--seed N] [--noise SIGMA] [--max-signals N]
                    [--sampling vertices|surface|cloud] [--open] [--out FILE] [--report FILE.json]
     soam track INPUT... | --morph NAME [--signals-per-frame N] [--out DIR]
     soam shapes
@@ -163,6 +163,8 @@ def cmd_run(args) -> int:
     from .checkpoint import input_identity, save_checkpoint
     from .runner import advance, finish_run, start_run
 
+    if args.noise is not None:  # --noise S is --set noise=S
+        args.set = [*(args.set or []), f"noise={args.noise!r}"]
     if args.resume:
         state, ident = _resume(args)
     else:
@@ -389,6 +391,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override one parameter (repeatable)")
     r.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    r.add_argument("--noise", type=float, metavar="SIGMA", default=None,
+                   help="add Gaussian noise of standard deviation SIGMA (working units of the "
+                   "256 box) to every signal ([P09] §V.D); the same as --set noise=SIGMA")
     r.add_argument("--max-signals", type=lambda s: int(float(s)), default=None,
                    help=f"signal budget (default: {DEFAULT_MAX_SIGNALS}; with --resume, "
                    "the checkpoint's)")

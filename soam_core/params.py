@@ -81,6 +81,10 @@ class SOAMParams:
                                   "signals follow the surface's area and not the density of "
                                   "its sampling ('uniform': every sample alike, the paper's "
                                   "protocol).")
+    noise: float = _num(0.0, 0.0, 256.0, "σ",
+                        "Gaussian noise added to every signal, standard deviation in working "
+                        "units of the 256 box, drawn from the run's own generator ([P09] §V.D; "
+                        "0 = off, the signals as drawn).")
     lfs_factor: float = _num(0.0, 0.0, 100.0, "c_lfs",
                              "If > 0, a unit's insertion threshold is capped by c_lfs times the "
                              "local feature size at the signal (0 = off, one global R).")

@@ -278,6 +278,8 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0)
+    if p.noise > 0:  # [P09] §V.D: a noisy sample; at 0 the generator is not touched
+        X = X + rng.normal(0.0, p.noise, X.shape)
     return model.partial_fit(X, lfs=L, spacing=S, normals=N,
                              stop_on_convergence=stop_on_convergence)
 

@@ -26,6 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", metavar="JSON", default=None,
                    help="parameters file (as saved by the viewer or `soam`)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--noise", type=float, default=None, metavar="SIGMA",
+                   help="Gaussian noise on the signals, standard deviation in working units "
+                        "of the 256 box (the 'noise' parameter)")
     p.add_argument("--speed", type=int, default=500,
                    help="signals per drawn frame; 0 = as fast as possible (default 500)")
     p.add_argument("--budget", type=int, default=3_000_000,
@@ -72,6 +75,8 @@ def main(argv=None) -> int:
 
     try:
         params = sc.SOAMParams.from_json(args.params) if args.params else sc.preset(args.preset)
+        if args.noise is not None:
+            params = params.replace(noise=args.noise)
     except (OSError, sc.ParameterError) as e:
         print(f"soam-viewer: {e}", file=sys.stderr)
         return 2

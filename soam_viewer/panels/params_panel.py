@@ -39,6 +39,7 @@ _SLIDER = {
     "r_min_spacing": (0.0, 10.0, False),
     "lfs_factor": (0.0, 10.0, False),
     "sample_jitter": (0.0, 3.0, False),
+    "noise": (0.0, 10.0, False),
     "normal_lift": (0.0, 20.0, False),
     "normal_spread": (0.0, 1.0, False),
     "r_min_local": (0.0, 10.0, False),
