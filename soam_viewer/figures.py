@@ -50,8 +50,7 @@ def _pv():
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     import pyvista as pv
 
-    pv.OFF_SCREEN = True
-    pv.global_theme.multi_samples = 0
+    pv.global_theme.multi_samples = 0  # no MSAA: software GL (every Plotter is off screen)
     return pv
 
 
@@ -756,7 +755,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fig12-watch", type=_count, default=3_000_000,
                    help="signals to watch for an edge flip after convergence")
     g.add_argument("--fig13-budget", type=_count, default=3_000_000)
-    g.add_argument("--noise-sigmas", type=_floats, default=[0.0, 0.5, 1.0, 2.0, 4.0])
+    g.add_argument("--noise-sigmas", type=_floats, default=[0.0, 1.0, 2.0, 3.0, 4.0, 6.0])
     g.add_argument("--noise-seeds", type=_count, default=3)
     g.add_argument("--noise-budget", type=_count, default=3_000_000)
     g.add_argument("--noise-meshes", type=lambda s: s.split(","),
