@@ -193,15 +193,25 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
           "its singular units refine the network there, and the sample must be dense enough "
           "for that refinement: the local floor `r_min_local` (2.5 times the sample's local "
           f"spacing, here {sp['along_curve_median']} between neighbours along the curve) "
-          "must stay below the windings' spacing. With 20,000 points and 80 windings it did "
-          "not (the curve failed with symptom b), with 40,000 and 64 both hold.")
+          "must stay below the windings' spacing.")
+        sparse = f.get("contrast_sparse")
+        if sparse:
+            r = sparse["dim1"]
+            w(f"With {sparse['windings']} windings ({sparse['spacing']['windings_inner']}–"
+              f"{sparse['spacing']['windings_outer']} apart) and only {_n(sparse['points'])} "
+              f"points ({sparse['spacing']['along_curve_median']} apart) the surface still "
+              f"forms ({_run_line(sparse['dim2'])}), but the curve "
+              f"{'does too' if r['converged'] and r['all_degree_2'] else 'does not'}: "
+              f"{_run_line(r)}.")
         if c:
             a, b = c["dim1"], c["dim2"]
+            sp8 = c.get("spacing", {})
             w("")
-            w(f"The built-in `helix` winds only 8 times (72–100 working units apart). Its "
-              f"sample (5,000 points) gives the curve ({_run_line(a)}) but not the surface: "
-              f"{_run_line(b)}, i.e. holes between the windings, which no signal witnesses "
-              "(this is the issue's `soam run helix --dim 2`).")
+            w(f"The built-in `helix` winds only 8 times ({sp8.get('windings_inner')}–"
+              f"{sp8.get('windings_outer')} working units apart). A sample of it "
+              f"({_n(c.get('points'))} points) gives the curve ({_run_line(a)}) but not the "
+              f"surface: {_run_line(b)}, i.e. holes between the windings, which no signal "
+              "witnesses (this is the issue's `soam run helix --dim 2`).")
     w("")
     # ------------------------------------------------------------------ Fig. 8
     w("## Fig. 8: habituation and dishabituation of the insertion threshold")
@@ -264,18 +274,21 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         r = f["runs"]["default"]
         p = f["runs"].get("paper")
-        w(f"**Where we differ.** {_n(r['units'])} units where the paper has 435. Our bunny is "
-          f"a different mesh of the same model ({_n(f['vertices'])} vertices against 72,027), "
-          "and the default preset is not the paper's parameters: it adds normal-aware "
-          "competition in position-and-normal space and a floor on r from the sample's "
-          "spacing (README, *The algorithm and its defaults*), which reach a coarser "
-          "network that is already homeomorphic.")
+        para = (f"**Where we differ.** {_n(r['units'])} units where the paper has 435. Our "
+                f"bunny is a different mesh of the same model ({_n(f['vertices'])} vertices "
+                "against 72,027), and the default preset is not the paper's parameters: it "
+                "adds normal-aware competition in position-and-normal space and a floor on r "
+                "from the sample's spacing (README, *The algorithm and its defaults*), which "
+                "reach a coarser network that is already homeomorphic.")
         if p:
-            w(f" With the `paper` preset (§V.C's parameters exactly) the same bunny "
-              f"{_run_line(p)}: {p['stable_fraction'] * 100:.1f} % of the units stable at the "
-              "end of the budget, closer to the paper's unit count but not all stable.")
-        w(" The chart shows the paper's shape: stable (patch) units rise to a plateau and "
-          "singular ones die out, with occasional onsets on the way.")
+            closer = abs(p["units"] - 435) < abs(r["units"] - 435)
+            para += (f" With the `paper` preset (§V.C's parameters exactly) the same bunny "
+                     f"{_run_line(p)}: {p['stable_fraction'] * 100:.1f} % of the units stable "
+                     f"at the end{' of the budget' if not p['converged'] else ''}"
+                     f"{', closer to the paper' + chr(39) + 's unit count' if closer else ''}"
+                     f"{', but not all stable' if p['stable_fraction'] < 1 else ''}.")
+        w(para + " The chart has the paper's shape: stable (patch) units rise to a plateau "
+          "and singular ones die out, with occasional onsets on the way.")
     w("")
     # ------------------------------------------------------------------ Fig. 10
     w("## Fig. 10: the heptoroid (genus 22)")
@@ -304,9 +317,10 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
           "heptoroid does not converge yet (0 of 3 seeds in `docs/dev_meshes_table.md`, in "
           "either sampling): the defaults are being generalized (issue 10), and until then "
           "this figure uses the settings above, with which it converges to the right genus. "
-          f"{_n(r['units'])} units where the paper has 10,103: R = {st['R']:g} sets the "
-          "coarsest spacing, and the paper's network was finer than it needed to be for the "
-          "topology.")
+          f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
+          f"settings (R = {st['R']:g} is the coarsest spacing; the floor `r_min_local` and "
+          "the normal-aware competition stop refinement early), not the topology, and the "
+          "paper does not say which settings gave its 10,103.")
     w("")
     # ------------------------------------------------------------------ Fig. 12
     w("## Fig. 12: edge flipping")
@@ -331,6 +345,16 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
           f"{_n(f['signals_after'])} the edge of units {f['gone'][0]}–{f['gone'][1]} gave way "
           f"to {f['new'][0]}–{f['new'][1]}; the four units were "
           f"{', '.join(f['states_before'])} before and {', '.join(f['states_after'])} after.")
+        w("")
+        btw = f.get("between") or []
+        if btw:
+            def look(x):
+                edges = " and ".join(e for e, on in (("old edge", x["old_edge"]),
+                                                     ("new edge", x["new_edge"])) if on) \
+                    or "neither edge"
+                return f"at {_n(x['signals'])}: {', '.join(x['states'])} ({edges})"
+            w("")
+            w("The looks in between: " + "; ".join(look(x) for x in btw) + ".")
         w("")
         w(_img(images, f["image"], "Fig. 12: two triangles before and after an edge flip"))
         if f.get("first_convergence") is None:
@@ -404,11 +428,41 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         w(_img(images, f["image"], "homeomorphic rate against σ"))
         w("")
-        w("**Where we differ.** The paper's δ-noise is bounded; Gaussian noise is not, so a "
-          "few signals always land far off the surface. The threshold between the two "
-          "regimes is where σ reaches a sizeable fraction of the network's spacing "
-          "(units are about R = 25 apart on these meshes): compare the rate and the "
-          "singular units above.")
+        lines = []
+        for mesh in f["meshes"]:
+            t = sorted((x for x in f["table"] if x["mesh"] == mesh), key=lambda x: x["sigma"])
+            allok = [x for x in t if x["homeomorphic"] == x["runs"]]
+            none = [x for x in t if x["homeomorphic"] == 0]
+            base = next((x for x in t if x["sigma"] == 0 and x["median_signals"]), None)
+            top = allok[-1] if allok else None
+            txt = f"**{mesh}**: every run homeomorphic up to σ = {top['sigma']:g}" if top \
+                else f"**{mesh}**: no σ with every run homeomorphic"
+            if top and base and top["sigma"] > 0:
+                txt += (f" ({_n(top['median_signals'])} median signals, "
+                        f"{top['median_signals'] / base['median_signals']:.1f} × the "
+                        "noiseless run's)")
+            if none:
+                txt += (f"; none from σ = {none[0]['sigma']:g} (median "
+                        f"{_n(none[0]['median_singular'])} singular units left of "
+                        f"{_n(none[0]['median_units'])})")
+            else:
+                txt += "; some run converged at every σ tried"
+            lines.append(txt)
+        w("**The threshold:** " + "; ".join(lines) + ".")
+        w("")
+        from collections import Counter
+
+        sym = Counter(r["symptom"] for r in f["rows"] if not r["homeomorphic"])
+        w("So the effect is on-off, as the paper says: below the threshold the runs converge "
+          "as without noise, only later; above it the network never settles and singular "
+          "units pile up (symptom b), and the unit count keeps growing as they refine "
+          "towards r_min. The failed runs' diagnoses: "
+          + (", ".join(f"{k} {v}" for k, v in sym.most_common()) or "none")
+          + " (`refining` names the persistent singular units too). **Where we differ:** the paper's "
+          "δ-noise is bounded, Gaussian noise is not, so a few signals always land far off "
+          "the surface; and where the threshold lies depends on the mesh (on its thinnest "
+          "parts against σ), which the paper also says (\"the actual noise threshold "
+          "depends on\" the input).")
     w("")
     # ------------------------------------------------------------------ test set
     w("## §V: the test set")

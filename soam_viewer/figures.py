@@ -190,21 +190,34 @@ def fig1(ctx) -> dict:
                      max_signals=ctx.args.fig1_budget)
         res_by_dim[dim] = (src, res)
         runs[f"dim{dim}"] = _net_facts(res)
-    # the same with the built-in shape's 8 windings: too far apart for a surface
-    if not ctx.args.quick:
-        P8 = helix_sample(8, 5000, ctx.args.seed)
+    def spacing_of(src, windings):
+        """Between windings (along the torus' major circle, at its inner and outer
+        equator) and between neighbours along the curve, in working units."""
+        return {"windings_inner": round(TWO_PI * 0.6 / windings * src.scale, 2),
+                "windings_outer": round(TWO_PI * 1.4 / windings * src.scale, 2),
+                "along_curve_median": round(float(src.spacing), 3)}
+
+    def contrast_runs(windings, points, budget):
+        Pc = helix_sample(windings, points, ctx.args.seed)
+        got = {"windings": windings, "points": points, "budget": budget}
         for dim in (1, 2):
-            src = PointSetSource(P8, name="helix W=8", dim_hint=dim, reference=ref[dim])
+            src = PointSetSource(Pc, name=f"helix W={windings}", dim_hint=dim,
+                                 reference=ref[dim])
             res = sc.run(src, sc.preset("default").replace(dim=dim), seed=ctx.args.seed,
-                         max_signals=min(ctx.args.fig1_budget, 2_000_000))
-            contrast[f"dim{dim}"] = _net_facts(res)
-    # spacing: between windings (along the torus' major circle, inner and outer
-    # equator) and along the curve, in working units
+                         max_signals=budget)
+            got[f"dim{dim}"] = _net_facts(res)
+        got["spacing"] = spacing_of(src, windings)
+        return got
+
+    if not ctx.args.quick:
+        # the built-in shape's 8 windings: too far apart for a surface
+        contrast = contrast_runs(8, 5000, min(ctx.args.fig1_budget, 2_000_000))
+        # windings close enough, but a sample too sparse for the curve to resolve them
+        sparse = contrast_runs(80, 20000, min(ctx.args.fig1_budget, 4_000_000))
+    else:
+        sparse = None
     src1 = res_by_dim[1][0]
-    s = src1.scale
-    spacing = {"windings_inner": round(TWO_PI * 0.6 / W * s, 2),
-               "windings_outer": round(TWO_PI * 1.4 / W * s, 2),
-               "along_curve_median": round(float(src1.spacing), 3)}
+    spacing = spacing_of(src1, W)
     pl = _plotter(3)
     pl.subplot(0, 0)
     _input_points(pl, src1.points, f"input: {n:,} points, helix winding {W} times")
@@ -224,7 +237,7 @@ def fig1(ctx) -> dict:
     _save(pl, ctx.out / "fig1.png")
     return {"image": "fig1.png", "seed": ctx.args.seed, "windings": W, "points": n,
             "budget": ctx.args.fig1_budget, "spacing": spacing, "runs": runs,
-            "contrast_8_windings": contrast or None}
+            "contrast_8_windings": contrast or None, "contrast_sparse": sparse}
 
 
 # ============================================================================ Fig. 8
@@ -419,7 +432,8 @@ def catch_edge_flip(src, params, seed, *, step=1000, watch=3_000_000, warmup=20_
     Fig. 12).  A flip takes a few thousand signals (the new edge makes the units singular,
     the old one ages out), so each look is compared with the last ``memory`` looks since
     a unit was last inserted or removed (which renumbers the snapshot).
-    Returns (before, after, info) or None."""
+    Returns (before, middle, after, info) or None; ``middle`` is the first look in
+    between that has both diagonals (or None)."""
     from collections import deque
 
     st = start_run(src, params, seed=seed, max_signals=warmup)
@@ -437,12 +451,22 @@ def catch_edge_flip(src, params, seed, *, step=1000, watch=3_000_000, warmup=20_
             past.clear()
             past.append(cur)
             continue
-        for prev in past:  # the oldest first: the whole flip, from stable to stable
+        for k, prev in enumerate(past):  # the oldest first: the whole flip, stable to stable
             q = _find_flip(prev, cur)
             if q is not None:
                 a, b, c, d = q
                 conv = m.first_convergence_
-                return prev, cur, {"first_convergence": conv if conv >= 0 else None,
+                between = [{"signals": snap.signals,
+                            "states": [STATE_NAMES[snap.states[u]] for u in (a, c, b, d)],
+                            "old_edge": bool(((snap.edges == (min(a, b), max(a, b)))
+                                              .all(axis=1)).any()),
+                            "new_edge": bool(((snap.edges == (min(c, d), max(c, d)))
+                                              .all(axis=1)).any())}
+                           for snap in list(past)[k + 1:]]
+                mids = [snap for snap, x in zip(list(past)[k + 1:], between)
+                        if x["old_edge"] and x["new_edge"]]
+                return prev, (mids[0] if mids else None), cur, {"first_convergence": conv if conv >= 0 else None,
+                                   "between": between,
                                    "signals_before": prev.signals,
                                    "signals_after": cur.signals, "gone": [a, b],
                                    "new": [c, d], "quad": [a, c, b, d],
@@ -462,7 +486,7 @@ def fig12(ctx) -> dict:
     if got is None:
         return ctx.skip("fig12", f"no edge flip among stable units within "
                                  f"{ctx.args.fig12_watch:,} signals")
-    before, after, info = got
+    before, mid, after, info = got
     a, c, b, d = info["quad"]
     quad = np.array([a, b, c, d])
     centre = before.positions[quad].mean(axis=0)
@@ -470,9 +494,12 @@ def fig12(ctx) -> dict:
     n1 /= np.linalg.norm(n1) + 1e-12
     # the neighbourhood: units within 2.5 edge lengths of the quad's centre
     L = np.linalg.norm(before.positions[a] - before.positions[b])
-    pl = _plotter(2, panel=(560, 520))
-    for col, (snap, flip, label) in enumerate(((before, (a, b), "before"),
-                                                (after, (c, d), "after"))):
+    looks = [(before, [(a, b)], "before")]
+    if mid is not None:
+        looks.append((mid, [(a, b), (c, d)], "both diagonals"))
+    looks.append((after, [(c, d)], "after"))
+    pl = _plotter(len(looks), panel=(520, 500))
+    for col, (snap, flip, label) in enumerate(looks):
         near = np.linalg.norm(snap.positions - centre, axis=1) < 2.5 * L
         keep = np.flatnonzero(near)
         remap = -np.ones(snap.n_units, np.int64)
@@ -480,12 +507,14 @@ def fig12(ctx) -> dict:
         E = snap.edges[near[snap.edges].all(axis=1)]
         T = snap.triangles[near[snap.triangles].all(axis=1)] if len(snap.triangles) else \
             np.zeros((0, 3), np.int64)
-        two = [t for t in T if set(map(int, t)) >= set(flip) and len(set(map(int, t)) & set(quad)) == 3]
+        two = [t for t in T if any(set(map(int, t)) >= set(e) for e in flip)
+               and set(map(int, t)) <= set(map(int, quad))]
         pl.subplot(0, col)
         render_network(pl, snap.positions[keep], remap[E], remap[np.array(two, dtype=np.int64)]
                        if two else np.zeros((0, 3), np.int64), snap.states[keep],
-                       point_size=12, highlight=remap[np.array([flip])],
-                       title=f"{label}: signal {snap.signals:,}", legend=(col == 1))
+                       point_size=12, highlight=remap[np.array(flip)], face_opacity=0.6,
+                       title=f"{label}: signal {snap.signals:,}",
+                       legend=(col == len(looks) - 1))
         pl.camera.focal_point = centre
         pl.camera.position = centre + n1 * 6 * L
         pl.camera.up = tuple((before.positions[a] - before.positions[b]) / L)
@@ -600,12 +629,14 @@ def noise(ctx) -> dict:
                           "median_singular": int(np.median([r["singular"] for r in rs]))})
     fig = _chart(9.0, 3.6)
     ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
-    for mesh in ctx.args.noise_meshes:
+    styles = [("o", "-", 8), ("s", "--", 6), ("^", ":", 5), ("D", "-.", 4)]
+    for k, mesh in enumerate(ctx.args.noise_meshes):
         t = [x for x in table if x["mesh"] == mesh]
+        mk, ls, ms = styles[k % len(styles)]
         ax1.plot([x["sigma"] for x in t], [x["homeomorphic"] / x["runs"] for x in t],
-                 marker="o", label=mesh)
-        ax2.plot([x["sigma"] for x in t], [x["median_singular"] for x in t], marker="o",
-                 label=mesh)
+                 marker=mk, ls=ls, ms=ms, label=mesh)
+        ax2.plot([x["sigma"] for x in t], [x["median_singular"] for x in t], marker=mk,
+                 ls=ls, ms=ms, label=mesh)
     ax1.set_xlabel("σ (working units; R = 25)")
     ax1.set_ylabel(f"homeomorphic rate ({len(seeds)} seeds)")
     ax1.set_ylim(-0.05, 1.05)
@@ -755,7 +786,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fig12-watch", type=_count, default=3_000_000,
                    help="signals to watch for an edge flip after convergence")
     g.add_argument("--fig13-budget", type=_count, default=3_000_000)
-    g.add_argument("--noise-sigmas", type=_floats, default=[0.0, 1.0, 2.0, 3.0, 4.0, 6.0])
+    g.add_argument("--noise-sigmas", type=_floats, default=[0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0])
     g.add_argument("--noise-seeds", type=_count, default=3)
     g.add_argument("--noise-budget", type=_count, default=3_000_000)
     g.add_argument("--noise-meshes", type=lambda s: s.split(","),

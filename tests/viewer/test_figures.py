@@ -66,3 +66,21 @@ def test_an_unknown_figure_is_one_line_and_status_2(capsys):
     assert figures.main(["fig99"]) == 2
     err = capsys.readouterr().err
     assert "fig99" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_committed_page_is_the_committed_summary_written_out():
+    """docs/PAPER.md is generated from docs/paper/summary.json, never edited by hand, and
+    every picture it shows is committed."""
+    import re
+    from pathlib import Path
+
+    from soam_viewer._paper_doc import paper_doc
+
+    root = Path(figures.__file__).resolve().parents[1]
+    summary = json.loads((root / "docs" / "paper" / "summary.json").read_text())
+    text = (root / "docs" / "PAPER.md").read_text()
+    assert text == paper_doc(summary, images="paper") + "\n"
+    pictures = re.findall(r"\]\(paper/([^)]+\.png)\)", text)
+    assert len(pictures) >= 9
+    for name in pictures:
+        assert (root / "docs" / "paper" / name).is_file(), name
