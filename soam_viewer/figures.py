@@ -129,15 +129,6 @@ def _save(pl, path: Path) -> None:
     write_png(path, img)
 
 
-def _p3(snap, proj=None) -> np.ndarray:
-    P = np.asarray(snap.positions, dtype=np.float64)
-    if proj is not None:
-        return proj(P)
-    if P.shape[1] == 3:
-        return P
-    return np.hstack([P[:, :3], np.zeros((len(P), max(0, 3 - P.shape[1])))])[:, :3]
-
-
 def _net_facts(res) -> dict:
     """The numbers a figure quotes about one run."""
     r = res.report()
@@ -657,23 +648,12 @@ def noise(ctx) -> dict:
 def testset(ctx) -> dict:
     from soam_core.bench import Job, run_job
 
-    cat_path = ctx.meshes / "catalogue.json"
     if not ctx.meshes.is_dir() or not any(ctx.meshes.glob("*.ply")):
         return ctx.skip("testset", f"{ctx.meshes}: no meshes there (the development meshes "
                                    "are not on CI; give --meshes DIR)")
     files = sorted(ctx.meshes.glob("*.ply"))
     if ctx.args.testset_limit:
         files = files[:ctx.args.testset_limit]
-    genus = {}
-    if cat_path.exists():
-        try:
-            cat = json.loads(cat_path.read_text())
-            items = cat.get("meshes", cat) if isinstance(cat, dict) else cat
-            for it in (items.values() if isinstance(items, dict) else items):
-                if isinstance(it, dict) and "name" in it:
-                    genus[Path(it["name"]).stem] = it.get("genus")
-        except (OSError, ValueError):
-            pass
     rows = []
     k = 0
     for f in files:
