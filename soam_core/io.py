@@ -133,7 +133,9 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
         For meshes: draw the vertices (default, the paper's protocol), fresh
         area-uniform points on the triangles, or the vertices as a bare point
         cloud (no faces, no normals: how a scan arrives; the mesh's own
-        topology is still the reference the result is compared with).
+        topology is still the reference the result is compared with).  The
+        points of a cloud of a surface in R^3 get normals estimated from the
+        points themselves (used unless ``cloud_normals = "none"``).
     dim : 1, 2 or None
         The manifold dimension the run will assume; checked against the
         space's dimension.
@@ -197,13 +199,13 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
             raise InputError(f"{name}: a face refers to a vertex that does not exist")
         if sampling == "cloud":
             ref = analyse(len(P), np.zeros((0, 2), np.int64), faces, 2)
-            src = PointSetSource(P, name=stem, dim_hint=2, reference=ref)
+            src = PointSetSource(P, name=stem, dim_hint=2, reference=ref, estimate_normals=True)
         else:
             src = MeshSource(P, faces, name=stem, sampling=sampling, lfs=lfs_values)
     else:
         if sampling == "surface":
             raise InputError(f"{name}: surface sampling needs a mesh with faces")
-        src = PointSetSource(P, name=stem, dim_hint=dim or 2)
+        src = PointSetSource(P, name=stem, dim_hint=dim or 2, estimate_normals=True)
     check_dim(src, dim, name)
     return src
 

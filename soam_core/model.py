@@ -113,14 +113,16 @@ class SOAM:
         self.reset()
         X = self._check_X(X, first=True)
         p = self.params_
-        src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False)
+        src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False,
+                             estimate_normals=p.cloud_normals == "estimate")
         rng = self._rng()
         done = 0
         while done < max_signals:
             m = min(batch, max_signals - done)
             Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter,
                                           weighted=p.sample_weights == "area")
-            self._feed(Xs, L, stop_on_convergence=True, S=S)
+            self._feed(Xs, L, stop_on_convergence=True, S=S,
+                       N=N if src.normals is not None else None)
             done += m
             if self.converged_:
                 break

@@ -20,6 +20,7 @@ __all__ = ["SOAMParams", "PRESETS", "preset", "ParameterError", "AGING_EXEMPTION
 AGING_EXEMPTIONS = ("regular", "stable", "none")
 THRESHOLD_RECOVERY = ("regular", "disk")
 SAMPLE_WEIGHTS = ("area", "uniform")
+CLOUD_NORMALS = ("estimate", "none")
 
 
 class ParameterError(ValueError):
@@ -72,7 +73,20 @@ class SOAMParams:
                                 "its tangent plane, uniform in a disk of radius c_j times its "
                                 "local spacing, so that a sparse sample still witnesses every "
                                 "edge (0 = the samples themselves, the paper's protocol; mesh "
-                                "vertices are always drawn as they are).")
+                                "vertices have vertex_jitter).")
+    cloud_normals: str = _choice("estimate", CLOUD_NORMALS,
+                                 "Point clouds of a surface in R^3: estimate each point's normal "
+                                 "(principal directions of its 8 nearest samples, signs made "
+                                 "consistent along a minimum spanning tree), so that the "
+                                 "normal-aware competition and the position-and-normal lift act "
+                                 "on clouds as on meshes (none = clouds carry no normals).",
+                                 live=False)
+    vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
+                                "Mesh vertices: each drawn vertex is moved to a random point of "
+                                "its osculating disk (the surface fitted to its nearest vertices "
+                                "and their normals) of radius c_vj times its local spacing, with "
+                                "the normal there, so that a sparse mesh still witnesses every "
+                                "edge (0 = the vertices themselves, the paper's protocol).")
     sample_weights: str = _choice("area", SAMPLE_WEIGHTS,
                                   "Finite samples: draw each sample with probability "
                                   "proportional to the area it stands for (mesh vertices: a "
@@ -298,12 +312,14 @@ PRESETS: dict[str, SOAMParams] = {
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
                         normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0,
                         sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
-                        hole_loop=0),
+                        hole_loop=0, cloud_normals="none",
+                        vertex_jitter=0.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
-                        r_min_local=0.0, normal_spread=0.0, hole_loop=0),
+                        r_min_local=0.0, normal_spread=0.0, hole_loop=0,
+                        cloud_normals="none", vertex_jitter=0.0),
 }
 
 

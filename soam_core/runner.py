@@ -277,7 +277,10 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     p = model.params_
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
-                                    spread=p.normal_spread if p.normal_lift > 0 else 0.0)
+                                    spread=p.normal_spread if p.normal_lift > 0 else 0.0,
+                                    vertex_jitter=p.vertex_jitter)
+    if p.cloud_normals == "none" and getattr(source, "normals_estimated", False):
+        N = np.zeros_like(N)
     if p.noise > 0:  # [P09] §V.D: a noisy sample; at 0 the generator is not touched
         X = X + rng.normal(0.0, p.noise, X.shape)
     return model.partial_fit(X, lfs=L, spacing=S, normals=N,

@@ -73,7 +73,7 @@ class Source:
         raise NotImplementedError
 
     def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0,
-                    weighted: bool = False, spread: float = 0.0):
+                    weighted: bool = False, spread: float = 0.0, vertex_jitter: float = 0.0):
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
@@ -83,8 +83,9 @@ class Source:
         :class:`PointSetSource`.  ``weighted`` (the parameter
         ``sample_weights = "area"``) draws a finite sample's points with
         probability proportional to the area each stands for; ``spread``
-        (``normal_spread``) blends a mesh vertex's normal with a neighbour's.
-        A subclass must accept all of these keywords.  With
+        (``normal_spread``) blends a mesh vertex's normal with a neighbour's;
+        ``vertex_jitter`` moves a drawn mesh vertex on its osculating disk (see
+        :meth:`MeshSource.sample_full`).  A subclass must accept all of these keywords.  With
         ``jitter = 0`` and ``weighted = False`` it uses ``rng`` exactly as
         ``sample``.
         """
@@ -125,7 +126,7 @@ class PointSetSource(Source):
 
     def __init__(self, points: np.ndarray, *, name: str = "points", dim_hint: int = 2,
                  reference: Topology | None = None, lfs: np.ndarray | None = None,
-                 normalise: bool = True):
+                 normalise: bool = True, estimate_normals: bool = False):
         P = np.asarray(points, dtype=np.float64)
         self.name = name
         self.ambient_dim = P.shape[1]
@@ -147,6 +148,9 @@ class PointSetSource(Source):
         self.local_spacing = np.ascontiguousarray(d[:, min(7, self.n_points) - 1])
         self._knn = nn[:, 1:]  # up to 8 nearest other samples
         self._area_cdf = None
+        if estimate_normals and dim_hint == 2 and self.ambient_dim == 3 and self.n_points > 9:
+            self.normals = self.estimate_normals()
+            self.normals_estimated = True
 
     #: a point's weight is at most this many times the median weight, so that
     #: a stray point far from the rest (a scanner outlier) does not take a
@@ -180,6 +184,8 @@ class PointSetSource(Source):
         return X, L
 
     normals: np.ndarray | None = None
+    #: the normals were estimated from the points (``cloud_normals``), not given
+    normals_estimated: bool = False
 
     _tangents: np.ndarray | None = None
 
@@ -195,8 +201,55 @@ class PointSetSource(Source):
             self._tangents = np.ascontiguousarray(top.transpose(0, 2, 1))
         return self._tangents
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
         return self._sample_points(n, rng, jitter, weighted)[1:]
+
+    def estimate_normals(self) -> np.ndarray:
+        """(n, 3) unit normals of a surface sample in R^3, with consistent signs.
+
+        A point's normal is the least principal direction of its 8 nearest
+        samples.  The signs are made to agree by walking a minimum spanning tree
+        of the k-NN graph (Hoppe et al., "Surface reconstruction from unorganized
+        points", SIGGRAPH 1992) whose edge from p to q costs 1 - |n_p . n_q|
+        (turn where the normals are nearly parallel first) plus the sine of
+        the angle between q - p and the tangent plane at p: a neighbour that
+        lies along p's normal is on the far side of a thin part, and the walk
+        crosses there only if there is no other way.  Each connected piece
+        starts from its point of largest x, whose normal is made to point
+        along +x (outward, for a closed surface).
+        """
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import breadth_first_order, connected_components, \
+            minimum_spanning_tree
+
+        n = self.n_points
+        P = self.points
+        Q = P[self._knn] - P[:, None, :]
+        Q -= Q.mean(axis=1, keepdims=True)
+        _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))
+        nrm = np.ascontiguousarray(vec[:, :, 0])  # eigh sorts ascending
+        rows = np.repeat(np.arange(n), self._knn.shape[1])
+        cols = self._knn.ravel()
+        dv = P[cols] - P[rows]
+        dl = np.linalg.norm(dv, axis=1)
+        across = np.abs((dv * nrm[rows]).sum(1)) / np.where(dl > 0, dl, 1.0)
+        w = 1.0 - np.abs((nrm[rows] * nrm[cols]).sum(1)) + across + 1e-6
+        G = coo_matrix((w, (rows, cols)), shape=(n, n)).tocsr()
+        T = minimum_spanning_tree(G.maximum(G.T))
+        T = T.maximum(T.T)
+        ncomp, lab = connected_components(T, directed=False)
+        order = np.argsort(-P[:, 0], kind="stable")
+        _, at = np.unique(lab[order], return_index=True)
+        sign = np.ones(n)
+        for root in order[at]:  # the point of largest x of each piece
+            if nrm[root, 0] < 0:
+                sign[root] = -1.0
+            seq, pred = breadth_first_order(T, root, directed=False)
+            agree = np.where((nrm[seq[1:]] * nrm[pred[seq[1:]]]).sum(1) < 0, -1.0, 1.0)
+            for v, a in zip(seq[1:].tolist(), agree.tolist()):  # parents come first
+                sign[v] = sign[pred[v]] * a
+        nrm *= sign[:, None]
+        return nrm
 
     def _sample_points(self, n, rng, jitter, weighted):
         """``(idx, X, L, S, N)``: which samples were drawn, and ``sample_full``'s tuple."""
@@ -274,11 +327,14 @@ class MeshSource(PointSetSource):
             self._ring = (indptr, np.ascontiguousarray(e[:, 1]))
         return self._ring
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
         # a mesh's vertices are drawn as they are (the paper's protocol), or
-        # by the area each stands for; sampling="surface" draws between them
+        # by the area each stands for; sampling="surface" draws between them.
+        # ``jitter`` is the point clouds' parameter; a mesh has its own.
         if self.sampling != "surface":
             idx, X, L, S, N = self._sample_points(n, rng, 0.0, weighted)
+            if vertex_jitter > 0 and self.normals is not None:
+                X, N = self._jitter_osculating(idx, X, S, N, rng, vertex_jitter)
             if spread > 0 and self.normals is not None:
                 N = self._spread_normals(idx, N, rng, spread)
             return X, L, S, N
@@ -294,6 +350,54 @@ class MeshSource(PointSetSource):
             return super().sample(n, rng)
         X, L, _, _ = self._surface(n, rng)
         return X, L
+
+    _osc = None
+
+    def _osculating(self):
+        """Per vertex: a tangent frame ``T`` (2, 3) orthogonal to its normal, the
+        normal field's derivative ``J`` (2, 3) along it and the Hessian ``H``
+        (2, 2) of the surface's height over the tangent plane, fitted by least
+        squares to its 8 nearest vertices (those whose normal is within 60° of
+        its own: the others are the far side of a thin part)."""
+        if self._osc is None:
+            nv = self.normals
+            a = np.zeros_like(nv)
+            a[:, 0] = 1.0
+            a[np.abs(nv[:, 0]) > 0.9] = (0.0, 1.0, 0.0)
+            t1 = a - (a * nv).sum(1, keepdims=True) * nv
+            ln = np.linalg.norm(t1, axis=1, keepdims=True)
+            t1 = t1 / np.where(ln > 0, ln, 1.0)
+            T = np.stack([t1, np.cross(nv, t1)], axis=1)
+            nb = self._knn
+            keep = ((nv[nb] * nv[:, None, :]).sum(-1) > 0.5)[..., None]
+            D = np.einsum("nkd,nad->nka", self.points[nb] - self.points[:, None, :], T) * keep
+            dN = (nv[nb] - nv[:, None, :]) * keep
+            A = np.einsum("nka,nkb->nab", D, D)
+            A += (1e-3 * np.trace(A, axis1=1, axis2=2) + 1e-12)[:, None, None] * np.eye(2)
+            J = np.linalg.solve(A, np.einsum("nka,nkd->nad", D, dN))
+            H = -np.einsum("nad,nbd->nab", J, T)  # dn = -T^T H u for a height z = u^T H u / 2
+            H = 0.5 * (H + H.transpose(0, 2, 1))
+            ok = (np.linalg.norm(nv, axis=1) > 0)[:, None, None]
+            self._osc = tuple(np.ascontiguousarray(M * ok) for M in (T, J, H))
+        return self._osc
+
+    def _jitter_osculating(self, idx, X, S, N, rng, c):
+        """The drawn vertices ``X`` (normals ``N``) moved to a uniform random point
+        of their osculating disk of radius ``c`` times the local spacing ``S``,
+        with the normal the fitted surface has there.  The spacing is kept:
+        the signals still come from this finite sample's neighbourhoods, whose
+        spacing bounds the resolution it can witness (``r_min_local``)."""
+        T, J, H = self._osculating()
+        n = len(idx)
+        rad = np.sqrt(rng.random(n)) * c * S
+        ang = rng.random(n) * (2 * np.pi)
+        u = np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+        Ti, Ji = T[idx], J[idx]
+        z = 0.5 * np.einsum("na,nab,nb->n", u, H[idx], u)
+        X = X + np.einsum("na,nad->nd", u, Ti) + z[:, None] * N
+        M = N + np.einsum("na,nad->nd", u, Ji)
+        ln = np.linalg.norm(M, axis=1, keepdims=True)
+        return X, np.where(ln > 0, M / np.where(ln > 0, ln, 1.0), N)
 
     def _spread_normals(self, idx, N, rng, spread):
         """The normals ``N`` of the drawn vertices ``idx``, each blended with a random

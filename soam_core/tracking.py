@@ -186,7 +186,7 @@ class ImplicitFrame(Source):
         N = g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-300)
         return X, N
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
         X, N = self._draw_original(n, rng)
         W = np.ascontiguousarray((X - self.offset) * self.scale)
         return W, np.full(n, np.inf), np.zeros(n), N
@@ -221,8 +221,9 @@ class Reframed(Source):
         return np.ascontiguousarray((X / self.src.scale + self.src.offset - self.offset)
                                     * self.scale)
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
-        X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread)
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+        X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
+                                        vertex_jitter=vertex_jitter)
         return self._map(X), L * self._k, S * self._k, N
 
     def sample(self, n, rng):
@@ -260,8 +261,9 @@ class RigidFrame(Reframed):
         P = (P - self.centre) @ self.rot.T + self.centre + self.shift
         return np.ascontiguousarray((P - self.offset) * self.scale)
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
-        X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread)
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+        X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
+                                        vertex_jitter=vertex_jitter)
         return self._map(X), L * self._k, S * self._k, np.ascontiguousarray(N @ self.rot.T)
 
 
@@ -310,8 +312,9 @@ class TrackSource(Source):
     def sampling(self):
         return getattr(self.frame, "sampling", "vertices")
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0):
-        return self.frame.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread)
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+        return self.frame.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
+                                        vertex_jitter=vertex_jitter)
 
     def sample(self, n, rng):
         return self.frame.sample(n, rng)
