@@ -88,7 +88,7 @@ def test_cloud_sampling_of_a_mesh_keeps_its_reference_and_drops_faces(data_dir):
     src = load_input(str(data_dir / "torus.ply"), sampling="cloud")
     mesh = load_input(str(data_dir / "torus.ply"))
     assert type(src) is PointSetSource
-    assert src.faces is None and src.normals is None
+    assert src.faces is None and src.normals_estimated and not mesh.normals_estimated
     assert src.reference.euler == mesh.reference.euler == 0
     assert src.reference.orientable
     assert src.n_points == mesh.n_points
@@ -209,6 +209,8 @@ def test_presets_paper_and_jsoam_keep_the_papers_protocol():
     for name in ("paper", "jsoam"):
         p = PRESETS[name]
         assert p.r_min_local == 0.0 and p.normal_spread == 0.0
+        assert p.vertex_jitter == 0.0 and p.cloud_normals == "none"
+    assert d.vertex_jitter == 0.5 and d.cloud_normals == "estimate"
 
 
 def _fake_snapshot(n_units):
@@ -245,3 +247,77 @@ def test_jittered_cloud_signals_carry_no_spacing_so_no_floor():
     _, _, S1, _ = src.sample_full(500, np.random.default_rng(5), jitter=1.0)
     assert (S0 > 0).all() and np.isin(S0, src.local_spacing).all()
     assert (S1 == 0).all()
+
+
+# --- normals of a bare point cloud (cloud_normals) --------------------------
+
+def _sign_agreement(est, ref):
+    d = (est * ref).sum(1)
+    return max(np.mean(d > 0.9), np.mean(d < -0.9))
+
+
+def test_estimated_cloud_normals_agree_with_the_meshs_with_one_sign(data_dir):
+    """PCA gives each point's normal line; the spanning-tree walk must give the
+    whole torus one consistent side (the mesh's normals, or all flipped)."""
+    cloud = load_input(str(data_dir / "torus.ply"), sampling="cloud")
+    mesh = load_input(str(data_dir / "torus.ply"))
+    assert _sign_agreement(cloud.normals, mesh.normals) > 0.99
+    # the walk is what makes them agree: PCA alone picks signs at random
+    rng = np.random.default_rng(0)
+    flipped = cloud.normals * rng.choice([-1.0, 1.0], size=(cloud.n_points, 1))
+    assert _sign_agreement(flipped, mesh.normals) < 0.7
+
+
+def test_the_walk_does_not_cross_thin_parts(data_dir):
+    """homer's fingers and ears are thinner than two sample spacings, so the
+    k-NN graph joins their two sides; a walk that crosses there freely gives
+    about 2 % of the points the wrong side (measured), one that avoids
+    leaving a point along its normal under 0.3 %."""
+    cloud = load_input(str(data_dir / "homer.ply"), sampling="cloud")
+    mesh = load_input(str(data_dir / "homer.ply"))
+    d = (cloud.normals * mesh.normals).sum(1)
+    assert min(np.mean(d < 0), np.mean(d > 0)) < 0.01
+
+
+def test_cloud_normals_none_feeds_no_normals(data_dir):
+    from soam_core.runner import feed
+
+    src = load_input(str(data_dir / "torus.ply"), sampling="cloud")
+    seen = {}
+    for mode in ("estimate", "none"):
+        m = SOAM(preset("default").replace(cloud_normals=mode), random_state=0)
+        feed(m, src, 2000, np.random.default_rng(0))
+        seen[mode] = m._st["pos"].shape[1]  # the space the units live in
+    # with normals the network lives in position-and-normal space (R^6)
+    assert seen == {"estimate": 6, "none": 3}
+
+
+# --- vertex_jitter: a drawn vertex moves on its osculating disk ---------------
+
+def _sphere_mesh(n=400):
+    import trimesh
+    m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    return np.asarray(m.vertices), np.asarray(m.faces)
+
+
+def test_vertex_jitter_stays_on_the_surface_and_turns_the_normal_with_it():
+    V, F = _sphere_mesh()
+    src = MeshSource(V, F, name="sphere")
+    X0, _, S0, N0 = src.sample_full(4000, np.random.default_rng(3), weighted=True)
+    X, _, S, N = src.sample_full(4000, np.random.default_rng(3), weighted=True,
+                                 vertex_jitter=0.5)
+    R = 1.0 * src.scale  # the sphere's radius in working units
+    c = -src.offset * src.scale  # its centre
+    moved = np.linalg.norm(X - X0, axis=1)
+    assert np.median(moved) > 0.2 * np.median(S)  # the signals do move
+    # the osculating disk follows the sphere: the error is far below the move
+    err = np.abs(np.linalg.norm(X - c, axis=1) - R)
+    assert np.median(err) < 0.01 * np.median(moved)
+    # and the normal is the sphere's there, not the vertex's
+    radial = (X - c) / np.linalg.norm(X - c, axis=1, keepdims=True)
+    assert np.median((N * radial).sum(1)) > 0.9999
+    assert np.median((N0 * radial).sum(1)) < np.median((N * radial).sum(1))
+    # the finite sample's spacing still bounds the resolution (r_min_local)
+    assert np.array_equal(S, S0)
+    # without the option the vertices are drawn as they are
+    assert np.isin(X0, src.points).all()
