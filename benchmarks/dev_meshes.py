@@ -10,7 +10,8 @@ and runs each (mesh, mode, seed) as one ``soam bench`` job:
 * ``vertices`` – the mesh's vertices are the finite sample (the default of ``soam run``);
 * ``surface``  – fresh points on the triangles (``--sampling surface``);
 * ``cloud``    – the same vertices as a bare point cloud: no faces, no normals, how a scan
-  arrives (``--sampling cloud``), judged by the mesh's own χ and orientability.
+  arrives (``--sampling cloud``; the defaults estimate normals from the points), judged by
+  the mesh's own χ and orientability.
 
 It prints a progress line, then a table per mesh and the overall rates per mode: runs
 homeomorphic to the input, and *false certificates* (runs that report convergence with a χ or

@@ -118,7 +118,8 @@ def test_the_cli_loads_the_feature_size_only_when_asked(data_dir, monkeypatch, c
 # ------------------------------------------------------------------ what feed passes on
 def test_feed_passes_spacing_lfs_and_normals_to_the_model(data_dir, monkeypatch):
     src = load_input(str(data_dir / "torus.ply"), lfs=True)
-    m = make_model(src, preset("default"))
+    # the vertices as they are, so that each signal names its vertex
+    m = make_model(src, preset("default").replace(vertex_jitter=0.0))
     got = {}
     monkeypatch.setattr(m, "partial_fit", lambda X, **kw: got.update(kw, X=X) or m)
     feed(m, src, 500, np.random.default_rng(0))
