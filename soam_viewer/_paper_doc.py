@@ -51,6 +51,19 @@ def _skipped(f: dict | None, name: str) -> str | None:
     return None
 
 
+def _opening(w, F: dict, name: str, why_missing: str = "") -> dict | None:
+    """A section's first lines: the command that made figure ``name``, and its
+    summary entry; or why it is missing (then None)."""
+    f = F.get(name)
+    msg = _skipped(f, name)
+    if msg:
+        w(msg + why_missing)
+        return None
+    w(f"**Command:** `{f['command']}`")
+    w("")
+    return f
+
+
 def paper_doc(summary: dict, images: str = "paper") -> str:
     F = summary.get("figures", {})
     out: list[str] = []
@@ -158,14 +171,9 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "point sample of an helical curve running on a torus, a SOAM will either converge to a "
       "curve or to a surface.\" It gives no windings or sample size.")
     w("")
-    f = F.get("fig1")
-    msg = _skipped(f, "fig1")
-    if msg:
-        w(msg)
-    else:
+    f = _opening(w, F, "fig1")
+    if f:
         sp = f["spacing"]
-        w(f"**Command:** `{f['command']}`")
-        w("")
         w(f"**Here:** one sample of {_n(f['points'])} points of a helix winding "
           f"{f['windings']} times round the built-in torus (R = 1, r = 0.4), at uniformly "
           f"drawn parameters, given as a point cloud (the default preset, seed {f['seed']}):")
@@ -221,13 +229,8 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "asymptotically to the initial value R\" (τ_r,hab = 3, τ_r,dis = 9, R = 25, "
       "r_min = 0.5).")
     w("")
-    f = F.get("fig8")
-    msg = _skipped(f, "fig8")
-    if msg:
-        w(msg)
-    else:
-        w(f"**Command:** `{f['command']}`")
-        w("")
+    f = _opening(w, F, "fig8")
+    if f:
         w("**Here:** the chart is not a formula: a unit inside a real network is made the "
           "winner, signal after signal, and its threshold is read back from the kernel "
           "(`run_signals`, step 8). First its link is a star (singular; edge aging is "
@@ -251,13 +254,8 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "that point on. In contrast, singular units (blue line) tend to disappear, although "
       "occasional onsets may continue for a while.\"")
     w("")
-    f = F.get("fig9")
-    msg = _skipped(f, "fig9")
-    if msg:
-        w(msg)
-    else:
-        w(f"**Command:** `{f['command']}`")
-        w("")
+    f = _opening(w, F, "fig9")
+    if f:
         w(f"**Here:** `{f['input']}`, {_n(f['vertices'])} vertices as the signals, seed "
           f"{f['seed']}, signals drawn in batches of {_n(f['batch'])} (one point of the chart "
           "each):")
@@ -296,15 +294,11 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
     w("**The paper:** \"The final structure includes 10,103 units and has been obtained after "
       "some 8M input signals.\"")
     w("")
-    f = F.get("fig10")
-    msg = _skipped(f, "fig10")
-    if msg:
-        w(msg + " It needs `heptoroid.ply` of the development meshes (`--meshes DIR`).")
-    else:
+    f = _opening(w, F, "fig10",
+                 " It needs `heptoroid.ply` of the development meshes (`--meshes DIR`).")
+    if f:
         st = f["settings"]
         r = f["run"]
-        w(f"**Command:** `{f['command']}`")
-        w("")
         w(f"**Here:** `heptoroid.ply` ({_n(f['vertices'])} vertices, χ = "
           f"{f['reference']['euler']}, genus {f['reference']['genus']}), with **stated "
           f"settings**: `--sampling {st['sampling']}` and R = {st['R']:g}, otherwise the "
@@ -331,13 +325,8 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "re-establishing a stable configuration. The overall effect, depicted in Fig. 12, is "
       "very similar to the edge flipping method.\"")
     w("")
-    f = F.get("fig12")
-    msg = _skipped(f, "fig12")
-    if msg:
-        w(msg)
-    else:
-        w(f"**Command:** `{f['command']}`")
-        w("")
+    f = _opening(w, F, "fig12")
+    if f:
         w(f"**Here:** a run on `{f['input']}` ({f['preset']} preset, seed {f['seed']}) is "
           "watched every 1,000 signals; the first time an edge between two triangles of "
           "stable units is replaced by the quad's other diagonal, the two looks are drawn "
@@ -371,14 +360,9 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "mark the self-intersections. The same surface is a manifold in R^4 and could be "
       "correctly reconstructed.\"")
     w("")
-    f = F.get("fig13")
-    msg = _skipped(f, "fig13")
-    if msg:
-        w(msg)
-    else:
+    f = _opening(w, F, "fig13")
+    if f:
         a, b = f["klein3d"], f["klein4d"]
-        w(f"**Command:** `{f['command']}`")
-        w("")
         w(f"**Here:** the built-in shapes `klein3d` (the figure-8 immersion, which crosses "
           f"itself along a circle) and `klein4d`, default preset, seed {f['seed']}, budget "
           f"{_n(f['budget'])}:")
@@ -405,13 +389,8 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "slower speed; beyond that point, symptom b) [persistent singular and connected "
       "units] will almost surely occur.\" It gives no noise levels.")
     w("")
-    f = F.get("noise")
-    msg = _skipped(f, "noise")
-    if msg:
-        w(msg)
-    else:
-        w(f"**Command:** `{f['command']}`")
-        w("")
+    f = _opening(w, F, "noise")
+    if f:
         w("**Here:** `--noise σ` (`soam run`, `soam bench`, the viewer; the parameter "
           "`noise`) adds Gaussian noise of standard deviation σ working units (the 256 box; "
           "R = 25) to every signal, drawn from the run's seeded generator. Default preset, "
@@ -473,13 +452,8 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
       "stable and the resulting structure was homeomorphic to the input mesh.\" (With "
       "parameters tuned per mesh, as \"it has been possible\" suggests; §V.C gives one set.)")
     w("")
-    f = F.get("testset")
-    msg = _skipped(f, "testset")
-    if msg:
-        w(msg + " It needs the development meshes (`--meshes DIR`).")
-    else:
-        w(f"**Command:** `{f['command']}`")
-        w("")
+    f = _opening(w, F, "testset", " It needs the development meshes (`--meshes DIR`).")
+    if f:
         w(f"**Here:** the {f['meshes']} development meshes (genus 0 to 22), one parameter set "
           f"for all (the default preset), {f['sampling']} as the signals, "
           f"{f['seeds']} seed{'s' if f['seeds'] != 1 else ''}, at most {_n(f['budget'])} "
