@@ -189,16 +189,23 @@ class PointSetSource(Source):
 
     _tangents: np.ndarray | None = None
 
+    def _principal_axes(self) -> np.ndarray:
+        """(n, d, d) per point: the eigenvectors (columns, by ascending eigenvalue)
+        of the scatter of its 8 nearest samples."""
+        Q = self.points[self._knn] - self.points[:, None, :]
+        Q -= Q.mean(axis=1, keepdims=True)
+        return np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))[1]
+
+    def _tangents_from(self, vec: np.ndarray) -> np.ndarray:
+        # the largest dim_hint eigenvectors span the tangent
+        top = vec[:, :, ::-1][:, :, :self.dim_hint]
+        return np.ascontiguousarray(top.transpose(0, 2, 1))
+
     def tangent_frames(self) -> np.ndarray:
         """(n, dim_hint, d) orthonormal tangent directions at each point (PCA of
         its 8 nearest samples), computed on first use."""
         if self._tangents is None:
-            Q = self.points[self._knn] - self.points[:, None, :]
-            Q -= Q.mean(axis=1, keepdims=True)
-            _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))
-            # eigh sorts ascending: the largest dim_hint eigenvectors span the tangent
-            top = vec[:, :, ::-1][:, :, :self.dim_hint]
-            self._tangents = np.ascontiguousarray(top.transpose(0, 2, 1))
+            self._tangents = self._tangents_from(self._principal_axes())
         return self._tangents
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
@@ -224,10 +231,10 @@ class PointSetSource(Source):
 
         n = self.n_points
         P = self.points
-        Q = P[self._knn] - P[:, None, :]
-        Q -= Q.mean(axis=1, keepdims=True)
-        _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))
-        nrm = np.ascontiguousarray(vec[:, :, 0])  # eigh sorts ascending
+        vec = self._principal_axes()
+        if self._tangents is None:  # the same fit gives the jitter's tangent frames
+            self._tangents = self._tangents_from(vec)
+        nrm = np.ascontiguousarray(vec[:, :, 0])
         rows = np.repeat(np.arange(n), self._knn.shape[1])
         cols = self._knn.ravel()
         dv = P[cols] - P[rows]
