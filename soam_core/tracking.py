@@ -211,6 +211,7 @@ class Reframed(Source):
         self.expect_manifold = src.expect_manifold
         self.faces = getattr(src, "faces", None)
         self.sampling = getattr(src, "sampling", "vertices")
+        self.normals_estimated = getattr(src, "normals_estimated", False)
         self.n_points = src.n_points
         self.scale = float(scale)
         self.offset = np.asarray(offset, dtype=np.float64)
@@ -223,7 +224,7 @@ class Reframed(Source):
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
         X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                        vertex_jitter=vertex_jitter)
+                                          vertex_jitter=vertex_jitter)
         return self._map(X), L * self._k, S * self._k, N
 
     def sample(self, n, rng):
@@ -263,7 +264,7 @@ class RigidFrame(Reframed):
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
         X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                        vertex_jitter=vertex_jitter)
+                                          vertex_jitter=vertex_jitter)
         return self._map(X), L * self._k, S * self._k, np.ascontiguousarray(N @ self.rot.T)
 
 
@@ -312,9 +313,13 @@ class TrackSource(Source):
     def sampling(self):
         return getattr(self.frame, "sampling", "vertices")
 
+    @property
+    def normals_estimated(self):
+        return getattr(self.frame, "normals_estimated", False)
+
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
         return self.frame.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                        vertex_jitter=vertex_jitter)
+                                      vertex_jitter=vertex_jitter)
 
     def sample(self, n, rng):
         return self.frame.sample(n, rng)

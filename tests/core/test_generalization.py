@@ -282,14 +282,19 @@ def test_the_walk_does_not_cross_thin_parts(data_dir):
 def test_cloud_normals_none_feeds_no_normals(data_dir):
     from soam_core.runner import feed
 
-    src = load_input(str(data_dir / "torus.ply"), sampling="cloud")
-    seen = {}
-    for mode in ("estimate", "none"):
-        m = SOAM(preset("default").replace(cloud_normals=mode), random_state=0)
-        feed(m, src, 2000, np.random.default_rng(0))
-        seen[mode] = m._st["pos"].shape[1]  # the space the units live in
-    # with normals the network lives in position-and-normal space (R^6)
-    assert seen == {"estimate": 6, "none": 3}
+    from soam_core.tracking import Reframed, TrackSource
+
+    cloud = load_input(str(data_dir / "torus.ply"), sampling="cloud")
+    # a sequence's frames are wrapped (re-framed, then tracked): the same rule holds
+    framed = Reframed(cloud, cloud.scale, cloud.offset)
+    for src in (cloud, framed, TrackSource([framed, framed], name="seq")):
+        seen = {}
+        for mode in ("estimate", "none"):
+            m = SOAM(preset("default").replace(cloud_normals=mode), random_state=0)
+            feed(m, src, 2000, np.random.default_rng(0))
+            seen[mode] = m._st["pos"].shape[1]  # the space the units live in
+        # with normals the network lives in position-and-normal space (R^6)
+        assert seen == {"estimate": 6, "none": 3}, type(src).__name__
 
 
 # --- vertex_jitter: a drawn vertex moves on its osculating disk ---------------
