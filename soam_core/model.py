@@ -120,7 +120,8 @@ class SOAM:
         while done < max_signals:
             m = min(batch, max_signals - done)
             Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter,
-                                          weighted=p.sample_weights == "area")
+                                          weighted=p.sample_weights == "area",
+                                          vertex_jitter=p.vertex_jitter)
             self._feed(Xs, L, stop_on_convergence=True, S=S,
                        N=N if src.normals is not None else None)
             done += m

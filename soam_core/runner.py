@@ -264,7 +264,12 @@ def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
     if mesh:
         return ("the mesh has too few vertices for this density: draw fresh points on its "
                 "triangles with --sampling surface")
-    if params.sample_jitter == 0:
+    with_normals = (getattr(source, "normals", None) is not None
+                    and not (params.cloud_normals == "none"
+                             and getattr(source, "normals_estimated", False)))
+    if with_normals and params.vertex_jitter == 0:  # jittered on osculating disks
+        return "the point cloud is too sparse as it is: try --set vertex_jitter=0.5"
+    if not with_normals and params.sample_jitter == 0:  # jittered on flat disks
         return "the point cloud is too sparse as it is: try --set sample_jitter=1"
     return ("the point cloud is too sparse for this density: a coarser network "
             "(--set R=40) or a floor on r (--set r_min_local=3) may help")
@@ -275,11 +280,13 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     """Draw ``n`` signals from ``source`` with ``rng`` and feed them to ``model``,
     with everything the source knows about them (LFS, spacing, normals)."""
     p = model.params_
+    bare = p.cloud_normals == "none" and getattr(source, "normals_estimated", False)
+    # a cloud run without its estimated normals is jittered as one without any
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,
-                                    vertex_jitter=p.vertex_jitter)
-    if p.cloud_normals == "none" and getattr(source, "normals_estimated", False):
+                                    vertex_jitter=0.0 if bare else p.vertex_jitter)
+    if bare:
         N = np.zeros_like(N)
     if p.noise > 0:  # [P09] §V.D: a noisy sample; at 0 the generator is not touched
         X = X + rng.normal(0.0, p.noise, X.shape)

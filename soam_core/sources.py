@@ -209,6 +209,14 @@ class PointSetSource(Source):
         return self._tangents
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+        # A cloud whose points have normals (estimated: ``cloud_normals``) is a
+        # sample of a surface like a mesh's vertices, and is jittered like them:
+        # on each point's osculating disk, keeping its spacing (r_min_local).
+        # Without normals, a flat disk in the tangent plane (``jitter``).
+        if vertex_jitter > 0 and self.normals is not None and self.dim_hint == 2:
+            idx, X, L, S, N = self._sample_points(n, rng, 0.0, weighted)
+            X, N = self._jitter_osculating(idx, X, S, N, rng, vertex_jitter)
+            return X, L, S, N
         return self._sample_points(n, rng, jitter, weighted)[1:]
 
     def estimate_normals(self) -> np.ndarray:
@@ -257,6 +265,54 @@ class PointSetSource(Source):
                 sign[v] = sign[pred[v]] * a
         nrm *= sign[:, None]
         return nrm
+
+    _osc = None
+
+    def _osculating(self):
+        """Per vertex: a tangent frame ``T`` (2, 3) orthogonal to its normal, the
+        normal field's derivative ``J`` (2, 3) along it and the Hessian ``H``
+        (2, 2) of the surface's height over the tangent plane, fitted by least
+        squares to its 8 nearest vertices (those whose normal is within 60° of
+        its own: the others are the far side of a thin part)."""
+        if self._osc is None:
+            nv = self.normals
+            a = np.zeros_like(nv)
+            a[:, 0] = 1.0
+            a[np.abs(nv[:, 0]) > 0.9] = (0.0, 1.0, 0.0)
+            t1 = a - (a * nv).sum(1, keepdims=True) * nv
+            ln = np.linalg.norm(t1, axis=1, keepdims=True)
+            t1 = t1 / np.where(ln > 0, ln, 1.0)
+            T = np.stack([t1, np.cross(nv, t1)], axis=1)
+            nb = self._knn
+            keep = ((nv[nb] * nv[:, None, :]).sum(-1) > 0.5)[..., None]
+            D = np.einsum("nkd,nad->nka", self.points[nb] - self.points[:, None, :], T) * keep
+            dN = (nv[nb] - nv[:, None, :]) * keep
+            A = np.einsum("nka,nkb->nab", D, D)
+            A += (1e-3 * np.trace(A, axis1=1, axis2=2) + 1e-12)[:, None, None] * np.eye(2)
+            J = np.linalg.solve(A, np.einsum("nka,nkd->nad", D, dN))
+            H = -np.einsum("nad,nbd->nab", J, T)  # dn = -T^T H u for a height z = u^T H u / 2
+            H = 0.5 * (H + H.transpose(0, 2, 1))
+            ok = (np.linalg.norm(nv, axis=1) > 0)[:, None, None]
+            self._osc = tuple(np.ascontiguousarray(M * ok) for M in (T, J, H))
+        return self._osc
+
+    def _jitter_osculating(self, idx, X, S, N, rng, c):
+        """The drawn vertices ``X`` (normals ``N``) moved to a uniform random point
+        of their osculating disk of radius ``c`` times the local spacing ``S``,
+        with the normal the fitted surface has there.  The spacing is kept:
+        the signals still come from this finite sample's neighbourhoods, whose
+        spacing bounds the resolution it can witness (``r_min_local``)."""
+        T, J, H = self._osculating()
+        n = len(idx)
+        rad = np.sqrt(rng.random(n)) * c * S
+        ang = rng.random(n) * (2 * np.pi)
+        u = np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+        Ti, Ji = T[idx], J[idx]
+        z = 0.5 * np.einsum("na,nab,nb->n", u, H[idx], u)
+        X = X + np.einsum("na,nad->nd", u, Ti) + z[:, None] * N
+        M = N + np.einsum("na,nad->nd", u, Ji)
+        ln = np.linalg.norm(M, axis=1, keepdims=True)
+        return X, np.where(ln > 0, M / np.where(ln > 0, ln, 1.0), N)
 
     def _sample_points(self, n, rng, jitter, weighted):
         """``(idx, X, L, S, N)``: which samples were drawn, and ``sample_full``'s tuple."""
@@ -357,54 +413,6 @@ class MeshSource(PointSetSource):
             return super().sample(n, rng)
         X, L, _, _ = self._surface(n, rng)
         return X, L
-
-    _osc = None
-
-    def _osculating(self):
-        """Per vertex: a tangent frame ``T`` (2, 3) orthogonal to its normal, the
-        normal field's derivative ``J`` (2, 3) along it and the Hessian ``H``
-        (2, 2) of the surface's height over the tangent plane, fitted by least
-        squares to its 8 nearest vertices (those whose normal is within 60° of
-        its own: the others are the far side of a thin part)."""
-        if self._osc is None:
-            nv = self.normals
-            a = np.zeros_like(nv)
-            a[:, 0] = 1.0
-            a[np.abs(nv[:, 0]) > 0.9] = (0.0, 1.0, 0.0)
-            t1 = a - (a * nv).sum(1, keepdims=True) * nv
-            ln = np.linalg.norm(t1, axis=1, keepdims=True)
-            t1 = t1 / np.where(ln > 0, ln, 1.0)
-            T = np.stack([t1, np.cross(nv, t1)], axis=1)
-            nb = self._knn
-            keep = ((nv[nb] * nv[:, None, :]).sum(-1) > 0.5)[..., None]
-            D = np.einsum("nkd,nad->nka", self.points[nb] - self.points[:, None, :], T) * keep
-            dN = (nv[nb] - nv[:, None, :]) * keep
-            A = np.einsum("nka,nkb->nab", D, D)
-            A += (1e-3 * np.trace(A, axis1=1, axis2=2) + 1e-12)[:, None, None] * np.eye(2)
-            J = np.linalg.solve(A, np.einsum("nka,nkd->nad", D, dN))
-            H = -np.einsum("nad,nbd->nab", J, T)  # dn = -T^T H u for a height z = u^T H u / 2
-            H = 0.5 * (H + H.transpose(0, 2, 1))
-            ok = (np.linalg.norm(nv, axis=1) > 0)[:, None, None]
-            self._osc = tuple(np.ascontiguousarray(M * ok) for M in (T, J, H))
-        return self._osc
-
-    def _jitter_osculating(self, idx, X, S, N, rng, c):
-        """The drawn vertices ``X`` (normals ``N``) moved to a uniform random point
-        of their osculating disk of radius ``c`` times the local spacing ``S``,
-        with the normal the fitted surface has there.  The spacing is kept:
-        the signals still come from this finite sample's neighbourhoods, whose
-        spacing bounds the resolution it can witness (``r_min_local``)."""
-        T, J, H = self._osculating()
-        n = len(idx)
-        rad = np.sqrt(rng.random(n)) * c * S
-        ang = rng.random(n) * (2 * np.pi)
-        u = np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
-        Ti, Ji = T[idx], J[idx]
-        z = 0.5 * np.einsum("na,nab,nb->n", u, H[idx], u)
-        X = X + np.einsum("na,nad->nd", u, Ti) + z[:, None] * N
-        M = N + np.einsum("na,nad->nd", u, Ji)
-        ln = np.linalg.norm(M, axis=1, keepdims=True)
-        return X, np.where(ln > 0, M / np.where(ln > 0, ln, 1.0), N)
 
     def _spread_normals(self, idx, N, rng, spread):
         """The normals ``N`` of the drawn vertices ``idx``, each blended with a random

@@ -326,3 +326,56 @@ def test_vertex_jitter_stays_on_the_surface_and_turns_the_normal_with_it():
     assert np.array_equal(S, S0)
     # without the option the vertices are drawn as they are
     assert np.isin(X0, src.points).all()
+
+
+def test_a_cloud_with_normals_is_jittered_like_mesh_vertices():
+    """A cloud whose normals were estimated is a vertex sample without faces: its
+    drawn points move on their osculating disks (on the surface, normal turned
+    with them) and keep their spacing, so r_min_local bounds the resolution as for
+    mesh vertices.  Run without its normals, it gets the flat tangent disk."""
+    from soam_core.runner import feed
+
+    V, F = _sphere_mesh()
+    cloud = PointSetSource(V, name="sphere-cloud", estimate_normals=True)
+    assert cloud.normals_estimated
+    R = 1.0 * cloud.scale
+    c = -cloud.offset * cloud.scale
+    X0, _, S0, N0 = cloud.sample_full(4000, np.random.default_rng(3), weighted=True)
+    X, _, S, N = cloud.sample_full(4000, np.random.default_rng(3), weighted=True,
+                                   jitter=1.0, vertex_jitter=0.5)
+    moved = np.linalg.norm(X - X0, axis=1)
+    assert np.median(moved) > 0.2 * np.median(S)
+    err = np.abs(np.linalg.norm(X - c, axis=1) - R)
+    assert np.median(err) < 0.03 * np.median(moved)  # estimated normals: PCA of 8
+    radial = (X - c) / np.linalg.norm(X - c, axis=1, keepdims=True)
+    turned = np.median(np.abs((N * radial).sum(1)))
+    assert turned > 0.999 and turned > np.median(np.abs((N0 * radial).sum(1)))
+    assert np.array_equal(S, S0) and S.min() > 0
+    # without vertex_jitter the flat disk of sample_jitter, whose points bound nothing
+    Xf, _, Sf, _ = cloud.sample_full(4000, np.random.default_rng(3), weighted=True,
+                                     jitter=1.0)
+    errf = np.abs(np.linalg.norm(Xf - c, axis=1) - R)
+    assert np.median(errf) > 2 * np.median(err) and not Sf.any()
+    # feed: cloud_normals = none draws the flat disk (no normals to bend it by)
+    asked = {}
+
+    class Spy(PointSetSource):
+        def sample_full(self, n, rng, **kw):
+            asked[mode] = kw["vertex_jitter"]
+            return super().sample_full(n, rng, **kw)
+
+    spy = Spy(V, name="spy", estimate_normals=True)
+    for mode in ("estimate", "none"):
+        feed(SOAM(preset("default").replace(cloud_normals=mode), random_state=0), spy, 500,
+             np.random.default_rng(0))
+    assert asked == {"estimate": 0.5, "none": 0.0}
+
+
+def test_the_remedy_for_a_sparse_cloud_names_its_own_jitter(data_dir):
+    from soam_core.runner import remedy_for
+
+    cloud = load_input(str(data_dir / "torus.ply"), sampling="cloud")
+    p = preset("default")
+    assert "vertex_jitter=0.5" in remedy_for("a", cloud, p.replace(vertex_jitter=0.0))
+    bare = p.replace(cloud_normals="none", sample_jitter=0.0)
+    assert "sample_jitter=1" in remedy_for("a", cloud, bare)
