@@ -69,11 +69,12 @@ class SOAMParams:
                               "never drops below c_loc times the local sample spacing at the "
                               "signal (radius of its 6 nearest samples) (0 = off).")
     sample_jitter: float = _num(1.0, 0.0, 10.0, "c_j",
-                                "Point clouds: each drawn sample is moved by a random offset in "
-                                "its tangent plane, uniform in a disk of radius c_j times its "
-                                "local spacing, so that a sparse sample still witnesses every "
-                                "edge (0 = the samples themselves, the paper's protocol; mesh "
-                                "vertices have vertex_jitter).")
+                                "Point clouds without normals: each drawn sample is moved by a "
+                                "random offset in its tangent plane, uniform in a disk of radius "
+                                "c_j times its local spacing, so that a sparse sample still "
+                                "witnesses every edge (0 = the samples themselves, the paper's "
+                                "protocol; mesh vertices and clouds with normals have "
+                                "vertex_jitter).")
     cloud_normals: str = _choice("estimate", CLOUD_NORMALS,
                                  "Point clouds of a surface in R^3: estimate each point's normal "
                                  "(principal directions of its 8 nearest samples, signs made "
@@ -82,7 +83,8 @@ class SOAMParams:
                                  "on clouds as on meshes (none = clouds carry no normals).",
                                  live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
-                                "Mesh vertices: each drawn vertex is moved to a random point of "
+                                "Mesh vertices and point clouds with (estimated) normals: each "
+                                "drawn point is moved to a random point of "
                                 "its osculating disk (the surface fitted to its nearest vertices "
                                 "and their normals) of radius c_vj times its local spacing, with "
                                 "the normal there, so that a sparse mesh still witnesses every "
