@@ -396,8 +396,8 @@ class MeshSource(PointSetSource):
         # ``jitter`` is the point clouds' parameter; a mesh has its own.
         if self.sampling != "surface":
             idx, X, L, S, N = self._sample_points(n, rng, 0.0, weighted)
-            if vertex_jitter > 0 and self.normals is not None:
-                X, N = self._jitter_osculating(idx, X, S, N, rng, vertex_jitter)
+            if vertex_jitter > 0:
+                X, N = self._jitter_dual(idx, rng, vertex_jitter)
             if spread > 0 and self.normals is not None:
                 N = self._spread_normals(idx, N, rng, spread)
             return X, L, S, N
@@ -413,6 +413,58 @@ class MeshSource(PointSetSource):
             return super().sample(n, rng)
         X, L, _, _ = self._surface(n, rng)
         return X, L
+
+    _cells = None
+
+    def _dual_cells(self):
+        """Per vertex, its corners in the faces, as CSR: ``(indptr, face, slot,
+        cumulative area)``, the corners of each vertex contiguous and each weighted by
+        its face's area (a third of which is the vertex's dual cell there)."""
+        if self._cells is None:
+            F = self.faces
+            corner = F.ravel()
+            order = np.argsort(corner, kind="stable")
+            face = np.repeat(np.arange(len(F)), 3)[order]
+            slot = np.tile(np.arange(3), len(F))[order]
+            indptr = np.zeros(self.n_points + 1, dtype=np.int64)
+            np.cumsum(np.bincount(corner, minlength=self.n_points), out=indptr[1:])
+            self._cells = (indptr, face, slot, np.cumsum(self.triangle_areas()[face]))
+        return self._cells
+
+    def _jitter_dual(self, idx, rng, c):
+        """The drawn vertices ``idx`` moved to a uniform random point of their dual
+        cell: in one of their faces (picked by area), the part whose barycentric
+        weight is largest at the vertex, a third of the face.  The cell is shrunk
+        towards the vertex by ``min(1, 2 c)`` (so ``c = 0.5``, the default, reaches
+        the edges' midpoints: half-way to the neighbours).  Normals are interpolated
+        between the face's vertex normals, as for fresh surface points (zeros where
+        the mesh has none, outside R^3)."""
+        indptr, face, slot, cum = self._dual_cells()
+        n = len(idx)
+        first, last = indptr[idx], indptr[idx + 1] - 1
+        ok = last >= first  # a vertex in no face stays where it is
+        lo = np.where(first > 0, cum[np.maximum(first - 1, 0)], 0.0)
+        hi = cum[np.maximum(last, 0)]
+        k = np.searchsorted(cum, lo + rng.random(n) * (hi - lo), side="right")
+        k = np.clip(k, first, np.maximum(last, first))
+        k = np.where(ok, k, 0)
+        r1 = np.sqrt(rng.random(n))
+        r2 = rng.random(n)
+        w = -np.sort(-np.stack([1 - r1, r1 * (1 - r2), r1 * r2], axis=1), axis=1)
+        f = min(1.0, 2.0 * c)
+        w[:, 1:] *= f
+        w[:, 0] = 1.0 - w[:, 1] - w[:, 2]
+        w[~ok] = (1.0, 0.0, 0.0)
+        F = self.faces[face[k]]
+        rows = np.arange(n)
+        o1 = np.where(ok, F[rows, (slot[k] + 1) % 3], idx)
+        o2 = np.where(ok, F[rows, (slot[k] + 2) % 3], idx)
+        P = self.points
+        X = w[:, :1] * P[idx] + w[:, 1:2] * P[o1] + w[:, 2:] * P[o2]
+        if self.normals is None:
+            return X, np.zeros_like(X)
+        Nv = self.normals
+        return X, w[:, :1] * Nv[idx] + w[:, 1:2] * Nv[o1] + w[:, 2:] * Nv[o2]
 
     def _spread_normals(self, idx, N, rng, spread):
         """The normals ``N`` of the drawn vertices ``idx``, each blended with a random
