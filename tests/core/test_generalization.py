@@ -305,27 +305,68 @@ def _sphere_mesh(n=400):
     return np.asarray(m.vertices), np.asarray(m.faces)
 
 
-def test_vertex_jitter_stays_on_the_surface_and_turns_the_normal_with_it():
+def test_vertex_jitter_moves_a_vertex_within_its_dual_cell_on_the_triangles():
+    """A drawn vertex stands for its dual cell: it moves to a point of one of its own
+    faces, in the third of it nearest to the vertex (the area its weight counts),
+    with the normal interpolated there; its spacing is kept (r_min_local)."""
     V, F = _sphere_mesh()
     src = MeshSource(V, F, name="sphere")
+    rng = np.random.default_rng(3)
     X0, _, S0, N0 = src.sample_full(4000, np.random.default_rng(3), weighted=True)
     X, _, S, N = src.sample_full(4000, np.random.default_rng(3), weighted=True,
                                  vertex_jitter=0.5)
-    R = 1.0 * src.scale  # the sphere's radius in working units
-    c = -src.offset * src.scale  # its centre
+    P = src.points
+    vid = np.array([np.flatnonzero((P == x).all(1))[0] for x in X0])  # the drawn vertices
     moved = np.linalg.norm(X - X0, axis=1)
-    assert np.median(moved) > 0.2 * np.median(S)  # the signals do move
-    # the osculating disk follows the sphere: the error is far below the move
-    err = np.abs(np.linalg.norm(X - c, axis=1) - R)
-    assert np.median(err) < 0.01 * np.median(moved)
-    # and the normal is the sphere's there, not the vertex's
+    assert np.median(moved) > 0.2 * np.median(S)
+    # each signal is in one of its vertex's faces, with the largest weight at the vertex
+    best = np.full(len(X), -np.inf)
+    for f in F:
+        for c in range(3):
+            v, a, b = f[c], f[(c + 1) % 3], f[(c + 2) % 3]
+            on = vid == v
+            if not on.any():
+                continue
+            A = np.stack([P[a] - P[v], P[b] - P[v]], axis=1)  # (3, 2)
+            uv, *_ = np.linalg.lstsq(A, (X[on] - P[v]).T, rcond=None)
+            res = np.linalg.norm(A @ uv - (X[on] - P[v]).T, axis=0)
+            w0 = 1 - uv.sum(0)
+            inside = (res < 1e-6) & (uv.min(0) >= -1e-9) & (w0 >= uv.max(0) - 1e-9)
+            best[np.flatnonzero(on)[inside]] = 1.0
+    assert (best == 1.0).all()
+    # the normal is the interpolated one, close to the sphere's there
+    c = -src.offset * src.scale
     radial = (X - c) / np.linalg.norm(X - c, axis=1, keepdims=True)
-    assert np.median((N * radial).sum(1)) > 0.9999
-    assert np.median((N0 * radial).sum(1)) < np.median((N * radial).sum(1))
-    # the finite sample's spacing still bounds the resolution (r_min_local)
+    unit = N / np.linalg.norm(N, axis=1, keepdims=True)
+    assert np.median((unit * radial).sum(1)) > 0.999
     assert np.array_equal(S, S0)
-    # without the option the vertices are drawn as they are
+    # half the jitter reaches half as far; none draws the vertices as they are
+    Xh, _, _, _ = src.sample_full(4000, np.random.default_rng(3), weighted=True,
+                                  vertex_jitter=0.25)
+    assert np.allclose(np.linalg.norm(Xh - X0, axis=1), 0.5 * moved)
     assert np.isin(X0, src.points).all()
+
+
+def test_vertex_jitter_makes_the_signals_follow_the_area_of_uneven_triangles():
+    """On a flat square cut into very uneven triangles, the jittered signals fall in
+    each triangle in proportion to its area (the drawn vertices alone only reach
+    its corners)."""
+    rng = np.random.default_rng(0)
+    pts = np.vstack([[0, 0], [1, 0], [1, 1], [0, 1], rng.random((40, 2)) ** 3])
+    from scipy.spatial import Delaunay
+
+    tri = Delaunay(pts).simplices
+    V = np.column_stack([pts, np.zeros(len(pts))])
+    src = MeshSource(V, tri, name="square")
+    X, _, _, _ = src.sample_full(60000, np.random.default_rng(1), weighted=True,
+                                 vertex_jitter=0.5)
+    W = (X - src.points.min(0)) / (src.points.max(0) - src.points.min(0))
+    found = Delaunay(pts).find_simplex(W[:, :2])
+    assert (found >= 0).all()
+    share = np.bincount(found, minlength=len(tri)) / len(X)
+    a = src.triangle_areas()
+    expect = a / a.sum()
+    assert np.abs(share - expect).sum() < 0.05  # total variation against the areas
 
 
 def test_a_cloud_with_normals_is_jittered_like_mesh_vertices():
