@@ -83,12 +83,17 @@ class SOAMParams:
                                  "on clouds as on meshes (none = clouds carry no normals).",
                                  live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
-                                "Mesh vertices and point clouds with (estimated) normals: each "
-                                "drawn point is moved to a random point of "
-                                "its osculating disk (the surface fitted to its nearest vertices "
-                                "and their normals) of radius c_vj times its local spacing, with "
-                                "the normal there, so that a sparse mesh still witnesses every "
-                                "edge (0 = the vertices themselves, the paper's protocol).")
+                                "Finite samples that know their surface: a drawn mesh vertex "
+                                "moves to a random point of its dual cell on the mesh's own "
+                                "triangles (the third of each incident face nearest to it, "
+                                "the area its weight counts), shrunk towards it by "
+                                "min(1, 2 c_vj); a point of a cloud with (estimated) normals "
+                                "to a random point of its osculating disk (the surface fitted "
+                                "to its nearest samples and their normals) of radius c_vj "
+                                "times its local spacing, with the normal there.  Either way "
+                                "the point keeps its spacing (r_min_local), and a sparse "
+                                "sample still witnesses every edge (0 = the samples "
+                                "themselves, the paper's protocol).")
     sample_weights: str = _choice("area", SAMPLE_WEIGHTS,
                                   "Finite samples: draw each sample with probability "
                                   "proportional to the area it stands for (mesh vertices: a "

@@ -84,8 +84,10 @@ class Source:
         ``sample_weights = "area"``) draws a finite sample's points with
         probability proportional to the area each stands for; ``spread``
         (``normal_spread``) blends a mesh vertex's normal with a neighbour's;
-        ``vertex_jitter`` moves a drawn mesh vertex, or a cloud's point that has a
-        normal, on its osculating disk (see :meth:`PointSetSource._jitter_osculating`).  A subclass must accept all of these keywords.  With
+        ``vertex_jitter`` moves a drawn mesh vertex within its dual cell on the
+        mesh's triangles (:meth:`MeshSource._jitter_dual`), and a cloud's point that
+        has a normal on its osculating disk (:meth:`PointSetSource._jitter_osculating`).
+        A subclass must accept all of these keywords.  With
         ``jitter = 0`` and ``weighted = False`` it uses ``rng`` exactly as
         ``sample``.
         """

@@ -11,10 +11,13 @@ from soam_core.params import preset
 #: (mesh, overrides of the defaults, why it is here)
 SUBSET = [
     ("bumpy_sparse", {}, "a sparse sample: 1,250 vertices"),
+    ("knight_sparse", {}, "a very sparse sample: 502 vertices; converges only with the "
+                          "vertices drawn in their dual cells (0 of 3 seeds on osculating "
+                          "disks, 3 of 3 in dual cells)"),
     ("thing_697224", {}, "sparse and uneven (spread 8.4), genus 1: needs vertex_jitter "
                          "(0 of 3 seeds without it, 3 of 3 with it)"),
     ("max_planck", {}, "uneven vertex density (spread 4.8): needs area-weighted draws"),
-    # homer converges in 2 of 3 seeds with its vertices drawn as they are and in 0 of 3
+    # homer converges in 2 of 3 seeds with its vertices drawn as they are and in 1 of 3
     # with vertex_jitter = 0.5 (README, known limitations): the test keeps what it is
     # here for, area-weighted draws of a strongly uneven sample
     ("homer", {"vertex_jitter": 0.0}, "strongly uneven (spread 10.4)"),
