@@ -51,12 +51,14 @@ def test_resumed_run_is_bit_identical(tmp_path, kind):
     src = sc.load_input(spec, lfs=False)
     p = sc.preset("default").replace(dim=2)
     M = 200_000
-    whole = advance(start_run(src, p, seed=7, max_signals=M, batch=20_000))
+    # small batches: the torus from its vertices converges within 30,000 signals, and
+    # the run must be interrupted well before that
+    whole = advance(start_run(src, p, seed=7, max_signals=M, batch=5_000))
 
-    part = start_run(src, p, seed=7, max_signals=M, batch=20_000)
+    part = start_run(src, p, seed=7, max_signals=M, batch=5_000)
     batches = []
     advance(part, stop=lambda: len(batches) >= 2, after_batch=lambda s: batches.append(1))
-    assert part.interrupted and part.signals < 41_000
+    assert part.interrupted and part.signals < 11_000
     cp = tmp_path / "run.npz"
     ck.save_checkpoint(cp, part, ck.input_identity(spec))
     resumed, header = ck.load_checkpoint(cp)  # its source rebuilt from the file
