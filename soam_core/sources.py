@@ -233,7 +233,10 @@ class PointSetSource(Source):
         lies along p's normal is on the far side of a thin part, and the walk
         crosses there only if there is no other way.  Each connected piece
         starts from its point of largest x, whose normal is made to point
-        along +x (outward, for a closed surface).
+        along +x (outward, for a closed surface).  A walk that crosses a thin
+        part once still flips everything beyond it (boat: 42 % of its points in
+        one piece), so the walk's signs are then made to agree globally
+        (:meth:`_orient_spectral`).
         """
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import breadth_first_order, connected_components, \
@@ -266,7 +269,50 @@ class PointSetSource(Source):
             for v, a in zip(seq[1:].tolist(), agree.tolist()):  # parents come first
                 sign[v] = sign[pred[v]] * a
         nrm *= sign[:, None]
-        return nrm
+        return self._orient_spectral(nrm, rows, cols, across, lab, order[at])
+
+    #: a k-NN edge's weight in the spectral orientation is (1 - sine of its angle to
+    #: the tangent plane) to this power: 0.22 at 10°, 0.004 at 30°, so that only
+    #: neighbours along the surface vote, not the far side of a thin part
+    ORIENT_POWER = 8
+
+    def _orient_spectral(self, nrm, rows, cols, across, lab, roots):
+        """The signs of ``nrm`` (already walked along the spanning tree) made to agree
+        globally: the leading eigenvector of the signed agreement matrix of the k-NN
+        graph (an edge's entry the sign of n_p . n_q, weighted by how tangential the
+        edge is and by |n_p . n_q|, normalised by the degrees) is the relaxation of
+        the sign assignment that agrees with the most weight (for a graph whose signs
+        can all agree, exactly that assignment).  A walk that crossed a thin part once
+        flips everything beyond; the eigenvector does not depend on one edge.  Each
+        piece of the graph (``lab``) is done alone; pieces under 10 points, or whose
+        eigenvector does not converge, keep the walk's signs.  Then each piece's
+        point of largest x (``roots``) points along +x, as the walk's did."""
+        from scipy.sparse import coo_matrix, diags
+        from scipy.sparse.linalg import ArpackError, eigsh
+
+        n = self.n_points
+        dot = (nrm[rows] * nrm[cols]).sum(1)
+        a = (1.0 - np.minimum(across, 1.0)) ** self.ORIENT_POWER * np.abs(dot)
+        W = coo_matrix((a * np.sign(dot), (rows, cols)), shape=(n, n)).tocsr()
+        W = 0.5 * (W + W.T)
+        deg = np.asarray(abs(W).sum(1)).ravel()
+        dinv = diags(1.0 / np.sqrt(np.maximum(deg, 1e-12)))
+        M = dinv @ W @ dinv
+        out = nrm.copy()
+        for c in range(lab.max() + 1):
+            idx = np.flatnonzero(lab == c)
+            if len(idx) < 10:
+                continue
+            try:
+                _, v = eigsh(M[idx][:, idx], k=1, which="LA", v0=np.ones(len(idx)), tol=1e-6,
+                             maxiter=5000)
+            except ArpackError:  # no convergence: the walk's signs stand
+                continue
+            out[idx] *= np.where(v[:, 0] < 0, -1.0, 1.0)[:, None]
+        for root in roots:
+            if out[root, 0] < 0:
+                out[lab == lab[root]] *= -1.0
+        return out
 
     _osc = None
 

@@ -420,3 +420,35 @@ def test_the_remedy_for_a_sparse_cloud_names_its_own_jitter(data_dir):
     assert "vertex_jitter=0.5" in remedy_for("a", cloud, p.replace(vertex_jitter=0.0))
     bare = p.replace(cloud_normals="none", sample_jitter=0.0)
     assert "sample_jitter=1" in remedy_for("a", cloud, bare)
+
+
+def test_estimated_normals_agree_across_a_thin_hull(data_dir):
+    """boat's hull is thin: the spanning-tree walk alone crossed it once and flipped
+    42 % of the points in one piece; with the spectral step the estimated normals'
+    signs agree with the mesh's own normals almost everywhere (one global sign)."""
+    cloud = load_input(str(data_dir / "boat.ply"), sampling="cloud")
+    mesh = load_input(str(data_dir / "boat.ply"))
+    d = (cloud.normals * mesh.normals).sum(1)
+    flipped = min(np.mean(d < 0), np.mean(d > 0))
+    assert flipped < 0.01, flipped
+
+
+def test_spectral_orientation_undoes_a_flipped_region():
+    """The walk's signs with a whole cap flipped (what a bad crossing leaves): the
+    spectral step makes the sphere's normals agree again, outward from the +x point."""
+    V, F = _sphere_mesh()
+    cloud = PointSetSource(V, name="sphere-cloud", estimate_normals=True)
+    P = cloud.points
+    c = -cloud.offset * cloud.scale
+    radial = (P - c) / np.linalg.norm(P - c, axis=1, keepdims=True)
+    assert ((cloud.normals * radial).sum(1) > 0).all()
+    n = cloud.n_points
+    rows = np.repeat(np.arange(n), cloud._knn.shape[1])
+    cols = cloud._knn.ravel()
+    dv = P[cols] - P[rows]
+    across = np.abs((dv * radial[rows]).sum(1)) / np.linalg.norm(dv, axis=1)
+    bad = radial.copy()
+    bad[radial[:, 2] > 0.3] *= -1.0  # a cap the walk got wrong
+    lab = np.zeros(n, dtype=np.int64)
+    out = cloud._orient_spectral(bad, rows, cols, across, lab, [int(np.argmax(P[:, 0]))])
+    assert ((out * radial).sum(1) > 0).all()
