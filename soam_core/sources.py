@@ -465,9 +465,10 @@ class MeshSource(PointSetSource):
     _cells = None
 
     def _dual_cells(self):
-        """Per vertex, its corners in the faces, as CSR: ``(indptr, face, slot,
-        cumulative area)``, the corners of each vertex contiguous and each weighted by
-        its face's area (a third of which is the vertex's dual cell there)."""
+        """Per vertex, its corners in the faces, as CSR: ``(indptr, next, prev,
+        cumulative area)``, the corners of each vertex contiguous, each with the
+        face's other two vertices in order and weighted by the face's area (a third
+        of which is the vertex's dual cell there)."""
         if self._cells is None:
             F = self.faces
             corner = F.ravel()
@@ -476,7 +477,9 @@ class MeshSource(PointSetSource):
             slot = np.tile(np.arange(3), len(F))[order]
             indptr = np.zeros(self.n_points + 1, dtype=np.int64)
             np.cumsum(np.bincount(corner, minlength=self.n_points), out=indptr[1:])
-            self._cells = (indptr, face, slot, np.cumsum(self.triangle_areas()[face]))
+            self._cells = (indptr, np.ascontiguousarray(F[face, (slot + 1) % 3]),
+                           np.ascontiguousarray(F[face, (slot + 2) % 3]),
+                           np.cumsum(self.triangle_areas()[face]))
         return self._cells
 
     def _jitter_dual(self, idx, rng, c):
@@ -487,32 +490,37 @@ class MeshSource(PointSetSource):
         the edges' midpoints: half-way to the neighbours).  Normals are interpolated
         between the face's vertex normals, as for fresh surface points (zeros where
         the mesh has none, outside R^3)."""
-        indptr, face, slot, cum = self._dual_cells()
+        indptr, nxt, prv, cum = self._dual_cells()
         n = len(idx)
         first, last = indptr[idx], indptr[idx + 1] - 1
         ok = last >= first  # a vertex in no face stays where it is
-        lo = np.where(first > 0, cum[np.maximum(first - 1, 0)], 0.0)
+        every = bool(ok.all())
+        lo = cum[first - 1]  # wraps to the last entry for first = 0: mended below
+        lo[first == 0] = 0.0
         hi = cum[np.maximum(last, 0)]
         k = np.searchsorted(cum, lo + rng.random(n) * (hi - lo), side="right")
-        k = np.clip(k, first, np.maximum(last, first))
-        k = np.where(ok, k, 0)
+        np.clip(k, first, np.maximum(last, first), out=k)
         r1 = np.sqrt(rng.random(n))
         r2 = rng.random(n)
-        w = -np.sort(-np.stack([1 - r1, r1 * (1 - r2), r1 * r2], axis=1), axis=1)
+        w = np.sort(np.stack([1 - r1, r1 * (1 - r2), r1 * r2], axis=1), axis=1)[:, ::-1]
         f = min(1.0, 2.0 * c)
-        w[:, 1:] *= f
-        w[:, 0] = 1.0 - w[:, 1] - w[:, 2]
-        w[~ok] = (1.0, 0.0, 0.0)
-        F = self.faces[face[k]]
-        rows = np.arange(n)
-        o1 = np.where(ok, F[rows, (slot[k] + 1) % 3], idx)
-        o2 = np.where(ok, F[rows, (slot[k] + 2) % 3], idx)
+        w1 = w[:, 1] * f
+        w2 = w[:, 2] * f
+        w0 = 1.0 - w1 - w2
+        if every:
+            o1, o2 = nxt[k], prv[k]
+        else:
+            k[~ok] = 0
+            w0[~ok], w1[~ok], w2[~ok] = 1.0, 0.0, 0.0
+            o1 = np.where(ok, nxt[k], idx)
+            o2 = np.where(ok, prv[k], idx)
+        w0, w1, w2 = w0[:, None], w1[:, None], w2[:, None]
         P = self.points
-        X = w[:, :1] * P[idx] + w[:, 1:2] * P[o1] + w[:, 2:] * P[o2]
+        X = w0 * P[idx] + w1 * P[o1] + w2 * P[o2]
         if self.normals is None:
             return X, np.zeros_like(X)
         Nv = self.normals
-        return X, w[:, :1] * Nv[idx] + w[:, 1:2] * Nv[o1] + w[:, 2:] * Nv[o2]
+        return X, w0 * Nv[idx] + w1 * Nv[o1] + w2 * Nv[o2]
 
     def _spread_normals(self, idx, N, rng, spread):
         """The normals ``N`` of the drawn vertices ``idx``, each blended with a random
