@@ -317,10 +317,10 @@ class PointSetSource(Source):
     _osc = None
 
     def _osculating(self):
-        """Per vertex: a tangent frame ``T`` (2, 3) orthogonal to its normal, the
-        normal field's derivative ``J`` (2, 3) along it and the Hessian ``H``
-        (2, 2) of the surface's height over the tangent plane, fitted by least
-        squares to its 8 nearest vertices (those whose normal is within 60° of
+        """Per point of a cloud with normals: a tangent frame ``T`` (2, 3) orthogonal
+        to its normal, the normal field's derivative ``J`` (2, 3) along it and the
+        Hessian ``H`` (2, 2) of the surface's height over the tangent plane, fitted by
+        least squares to its 8 nearest samples (those whose normal is within 60° of
         its own: the others are the far side of a thin part)."""
         if self._osc is None:
             nv = self.normals
@@ -345,7 +345,7 @@ class PointSetSource(Source):
         return self._osc
 
     def _jitter_osculating(self, idx, X, S, N, rng, c):
-        """The drawn vertices ``X`` (normals ``N``) moved to a uniform random point
+        """The drawn points ``X`` (normals ``N``) moved to a uniform random point
         of their osculating disk of radius ``c`` times the local spacing ``S``,
         with the normal the fitted surface has there.  The spacing is kept:
         the signals still come from this finite sample's neighbourhoods, whose
@@ -388,6 +388,18 @@ class PointSetSource(Source):
             return self.points
         idx = np.random.default_rng(seed).choice(self.n_points, max_points, replace=False)
         return self.points[np.sort(idx)]
+
+
+def _triangle_weights(rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n, 3) barycentric weights of points uniform in a triangle (two draws each)."""
+    r1 = np.sqrt(rng.random(n))[:, None]
+    r2 = rng.random(n)[:, None]
+    return np.hstack([1 - r1, r1 * (1 - r2), r1 * r2])
+
+
+def _blend(A: np.ndarray, w: np.ndarray, i0, i1, i2) -> np.ndarray:
+    """Rows ``i0, i1, i2`` of ``A`` mixed by the barycentric weights ``w`` (n, 3)."""
+    return w[:, :1] * A[i0] + w[:, 1:2] * A[i1] + w[:, 2:] * A[i2]
 
 
 class MeshSource(PointSetSource):
@@ -452,8 +464,7 @@ class MeshSource(PointSetSource):
         X, L, F, w = self._surface(n, rng)
         N = np.zeros_like(X)
         if self.normals is not None:
-            N = (w[:, :1] * self.normals[F[:, 0]] + w[:, 1:2] * self.normals[F[:, 1]]
-                 + w[:, 2:] * self.normals[F[:, 2]])
+            N = _blend(self.normals, w, F[:, 0], F[:, 1], F[:, 2])
         return X, L, np.zeros(n), N
 
     def sample(self, n, rng):
@@ -500,27 +511,20 @@ class MeshSource(PointSetSource):
         hi = cum[np.maximum(last, 0)]
         k = np.searchsorted(cum, lo + rng.random(n) * (hi - lo), side="right")
         np.clip(k, first, np.maximum(last, first), out=k)
-        r1 = np.sqrt(rng.random(n))
-        r2 = rng.random(n)
-        w = np.sort(np.stack([1 - r1, r1 * (1 - r2), r1 * r2], axis=1), axis=1)[:, ::-1]
-        f = min(1.0, 2.0 * c)
-        w1 = w[:, 1] * f
-        w2 = w[:, 2] * f
-        w0 = 1.0 - w1 - w2
+        w = np.sort(_triangle_weights(rng, n), axis=1)[:, ::-1]  # the vertex's third
+        w[:, 1:] *= min(1.0, 2.0 * c)
+        w[:, 0] = 1.0 - w[:, 1] - w[:, 2]
         if every:
             o1, o2 = nxt[k], prv[k]
         else:
             k[~ok] = 0
-            w0[~ok], w1[~ok], w2[~ok] = 1.0, 0.0, 0.0
+            w[~ok] = (1.0, 0.0, 0.0)
             o1 = np.where(ok, nxt[k], idx)
             o2 = np.where(ok, prv[k], idx)
-        w0, w1, w2 = w0[:, None], w1[:, None], w2[:, None]
-        P = self.points
-        X = w0 * P[idx] + w1 * P[o1] + w2 * P[o2]
+        X = _blend(self.points, w, idx, o1, o2)
         if self.normals is None:
             return X, np.zeros_like(X)
-        Nv = self.normals
-        return X, w0 * Nv[idx] + w1 * Nv[o1] + w2 * Nv[o2]
+        return X, _blend(self.normals, w, idx, o1, o2)
 
     def _spread_normals(self, idx, N, rng, spread):
         """The normals ``N`` of the drawn vertices ``idx``, each blended with a random
@@ -538,12 +542,9 @@ class MeshSource(PointSetSource):
 
     def _surface(self, n, rng):
         t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)
-        r1 = np.sqrt(rng.random(n))[:, None]
-        r2 = rng.random(n)[:, None]
-        W = self.points
+        w = _triangle_weights(rng, n)
         F = self.faces[t]
-        w = np.hstack([1 - r1, r1 * (1 - r2), r1 * r2])
-        X = w[:, :1] * W[F[:, 0]] + w[:, 1:2] * W[F[:, 1]] + w[:, 2:] * W[F[:, 2]]
+        X = _blend(self.points, w, F[:, 0], F[:, 1], F[:, 2])
         if self.lfs is not None:
             L = np.minimum(np.minimum(self.lfs[F[:, 0]], self.lfs[F[:, 1]]), self.lfs[F[:, 2]])
         else:
