@@ -248,6 +248,12 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     return res
 
 
+def _normals_off(source: Source, params: SOAMParams) -> bool:
+    """Whether a cloud's estimated normals are left out of the run (``cloud_normals =
+    "none"``): then it gets no normals and the flat jitter, as a cloud without any."""
+    return params.cloud_normals == "none" and getattr(source, "normals_estimated", False)
+
+
 def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
     """What to try next for a run that shows ``symptom``, given its input."""
     fresh = source.n_points is None or getattr(source, "sampling", "") == "surface"
@@ -265,8 +271,7 @@ def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:
         return ("the mesh has too few vertices for this density: draw fresh points on its "
                 "triangles with --sampling surface")
     with_normals = (getattr(source, "normals", None) is not None
-                    and not (params.cloud_normals == "none"
-                             and getattr(source, "normals_estimated", False)))
+                    and not _normals_off(source, params))
     if with_normals and params.vertex_jitter == 0:  # jittered on osculating disks
         return "the point cloud is too sparse as it is: try --set vertex_jitter=0.5"
     if not with_normals and params.sample_jitter == 0:  # jittered on flat disks
@@ -280,8 +285,7 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     """Draw ``n`` signals from ``source`` with ``rng`` and feed them to ``model``,
     with everything the source knows about them (LFS, spacing, normals)."""
     p = model.params_
-    bare = p.cloud_normals == "none" and getattr(source, "normals_estimated", False)
-    # a cloud run without its estimated normals is jittered as one without any
+    bare = _normals_off(source, p)
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,
