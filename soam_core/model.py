@@ -121,7 +121,8 @@ class SOAM:
             m = min(batch, max_signals - done)
             Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter,
                                           weighted=p.sample_weights == "area",
-                                          vertex_jitter=p.vertex_jitter)
+                                          vertex_jitter=p.vertex_jitter,
+                                          lift=p.normal_lift, normal_scale=p.normal_scale)
             self._feed(Xs, L, stop_on_convergence=True, S=S,
                        N=N if src.normals is not None else None)
             done += m

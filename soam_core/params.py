@@ -100,8 +100,10 @@ class SOAMParams:
                                   "third of their one-ring area; point clouds: the square of "
                                   "their local spacing, for a curve the spacing), so that the "
                                   "signals follow the surface's area and not the density of "
-                                  "its sampling ('uniform': every sample alike, the paper's "
-                                  "protocol).")
+                                  "its sampling; with the lift on (normal_lift > 0), the area "
+                                  "of the lifted surface the units compete on, as fresh "
+                                  "surface points do ('uniform': every sample alike, the "
+                                  "paper's protocol).")
     noise: float = _num(0.0, 0.0, 256.0, "σ",
                         "Gaussian noise added to every signal, standard deviation in working "
                         "units of the 256 box, drawn from the run's own generator ([P09] §V.D; "
@@ -169,6 +171,14 @@ class SOAMParams:
                               "network starts: it applies only if its first signals come with "
                               "normals, and on such a network a new value weighs the next "
                               "signals (0 = off).", live=False)
+    normal_scale: float = _num(3.0, 0.0, 100.0, "s_n",
+                               "Inputs with normals: the normals that signals carry are the "
+                               "given (or estimated) ones averaged with a Gaussian of this "
+                               "scale (256 box) over the nearby samples on the same side "
+                               "(n_i . n_j > 0), so that normals that turn back and forth "
+                               "within a few samples (scan noise, a bumpy texture, a crease "
+                               "one triangle wide) do not become roughness of the lifted "
+                               "surface the units compete on (0 = the normals as given).")
     normal_spread: float = _num(0.0, 0.0, 1.0, "c_ns",
                                 "Mesh vertices with the lift on: each signal's normal is "
                                 "blended with a random neighbour vertex's by a uniform "
@@ -319,6 +329,7 @@ PRESETS: dict[str, SOAMParams] = {
     "paper": SOAMParams(R=25.0, r_min=0.5, eta_b=0.05, eta_n=0.0005, eta_stable=0.0002,
                         normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0,
                         sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
+                        normal_scale=0.0,
                         hole_loop=0, cloud_normals="none",
                         vertex_jitter=0.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
@@ -326,7 +337,7 @@ PRESETS: dict[str, SOAMParams] = {
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
                         r_min_local=0.0, normal_spread=0.0, hole_loop=0,
-                        cloud_normals="none", vertex_jitter=0.0),
+                        cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0),
 }
 
 

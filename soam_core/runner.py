@@ -289,7 +289,9 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,
-                                    vertex_jitter=0.0 if bare else p.vertex_jitter)
+                                    vertex_jitter=0.0 if bare else p.vertex_jitter,
+                                    lift=0.0 if bare else p.normal_lift,
+                                    normal_scale=0.0 if bare else p.normal_scale)
     if bare:
         N = np.zeros_like(N)
     if p.noise > 0:  # [P09] §V.D: a noisy sample; at 0 the generator is not touched

@@ -73,7 +73,8 @@ class Source:
         raise NotImplementedError
 
     def sample_full(self, n: int, rng: np.random.Generator, jitter: float = 0.0,
-                    weighted: bool = False, spread: float = 0.0, vertex_jitter: float = 0.0):
+                    weighted: bool = False, spread: float = 0.0, vertex_jitter: float = 0.0,
+                    lift: float = 0.0, normal_scale: float = 0.0):
         """Signals with everything known about them: ``(X, lfs, spacing, normals)``.
 
         ``spacing`` is the local sample spacing (0 where the source draws
@@ -86,7 +87,11 @@ class Source:
         (``normal_spread``) blends a mesh vertex's normal with a neighbour's;
         ``vertex_jitter`` moves a drawn mesh vertex within its dual cell on the
         mesh's triangles (:meth:`MeshSource._jitter_dual`), and a cloud's point that
-        has a normal on its osculating disk (:meth:`PointSetSource._jitter_osculating`).
+        has a normal on its osculating disk (:meth:`PointSetSource._jitter_osculating`);
+        ``lift`` (``normal_lift``) makes the areas that ``weighted`` and fresh surface
+        points follow those of the lifted surface ``(x, lift * n)``, and
+        ``normal_scale`` smooths the normals the signals carry
+        (:func:`~soam_core.lfs.smooth_normals`).
         A subclass must accept all of these keywords.  With
         ``jitter = 0`` and ``weighted = False`` it uses ``rng`` exactly as
         ``sample``.
@@ -159,11 +164,56 @@ class PointSetSource(Source):
     #: large share of the signals
     MAX_WEIGHT_RATIO = 20.0
 
+    #: (lift, normal_scale) that the normals and the area weights are for
+    #: (:meth:`_prepare`); the normals as given or estimated are kept in
+    #: ``_given_normals`` once they have been smoothed
+    _view = (0.0, 0.0)
+    _given_normals: np.ndarray | None = None
+
+    def _prepare(self, lift: float, normal_scale: float) -> None:
+        """Make the normals and area weights those of ``lift`` and ``normal_scale``
+        (``normal_lift`` and ``normal_scale``).  Smoothed normals are cached by
+        scale; the weights and every fit that depends on the normals are rebuilt
+        when either changes."""
+        key = (float(lift), float(normal_scale))
+        if key == self._view:
+            return
+        if self.normals is not None and key[1] != self._view[1]:
+            if self._given_normals is None:
+                self._given_normals = self.normals
+                self._smoothed = {0.0: self.normals}
+            if key[1] not in self._smoothed:
+                from .lfs import smooth_normals
+
+                self._smoothed[key[1]] = smooth_normals(
+                    self.points, self._given_normals, self._smoothing_weights(), key[1])
+            self.normals = self._smoothed[key[1]]
+            self._osc = None
+        self._view = key
+        self._forget_areas()
+
+    def _smoothing_weights(self) -> np.ndarray:
+        """The area each point stands for on the surface itself (not lifted)."""
+        return self.local_spacing ** self.dim_hint
+
+    def _forget_areas(self) -> None:
+        self._area_cdf = None
+
     def point_areas(self) -> np.ndarray:
         """(n,) the area (the length, for a curve) each sample stands for, up to
         a common factor: the square of its local spacing (the spacing itself
-        for a curve), clipped at :attr:`MAX_WEIGHT_RATIO` times the median."""
+        for a curve), clipped at :attr:`MAX_WEIGHT_RATIO` times the median.  With
+        a lift (:meth:`_prepare`) and normals, the area is that of the lifted
+        surface: times the stretch of the osculating fit's normal field."""
         w = self.local_spacing ** self.dim_hint
+        lift = self._view[0]
+        if lift > 0 and self.normals is not None and self.dim_hint == 2 \
+                and self.ambient_dim == 3 and self.n_points > 9:
+            # the lifted surface (x, lift n) stretches the tangent plane by the normal
+            # field's derivative J: its area element is sqrt(det(I + lift^2 J J^T))
+            J = self._osculating()[1]
+            G = np.eye(2) + lift * lift * np.einsum("nad,nbd->nab", J, J)
+            w = w * np.sqrt(np.maximum(np.linalg.det(G), 1.0))
         med = float(np.median(w)) if len(w) else 0.0
         if med > 0:
             w = np.minimum(w, self.MAX_WEIGHT_RATIO * med)
@@ -210,7 +260,9 @@ class PointSetSource(Source):
             self._tangents = self._tangents_from(self._principal_axes())
         return self._tangents
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
+                    lift=0.0, normal_scale=0.0):
+        self._prepare(lift, normal_scale)
         # A cloud whose points have normals (estimated: ``cloud_normals``) is a
         # sample of a surface like a mesh's vertices, and is jittered like them:
         # on each point's osculating disk, keeping its spacing (r_min_local).
@@ -419,23 +471,41 @@ class MeshSource(PointSetSource):
             self.normals = vertex_normals(V, F)
         self.sampling = sampling
         if sampling == "surface":
-            area = self.triangle_areas()
-            self._cdf = np.cumsum(area) / area.sum()
             self.spacing = None
 
-    def triangle_areas(self) -> np.ndarray:
-        """(faces,) each triangle's area in working coordinates (valid in any R^d)."""
+    _cdf = None
+
+    def triangle_areas(self, lift: float | None = None) -> np.ndarray:
+        """(faces,) each triangle's area in working coordinates (valid in any R^d);
+        with ``lift`` > 0 (default: the one :meth:`_prepare` was given) and normals,
+        the area of the lifted triangle, corners ``(x, lift * n)``.  Its points, with
+        normals interpolated between the corners' as signals carry them, are the
+        linear triangle of R^2d, so a uniform point of the flat triangle is uniform
+        on it too."""
         W, F = self.points, self.faces
+        lift = self._view[0] if lift is None else lift
+        if lift > 0 and self.normals is not None:
+            W = np.hstack([W, lift * self.normals])
         a = W[F[:, 1]] - W[F[:, 0]]
         b = W[F[:, 2]] - W[F[:, 0]]
         if W.shape[1] == 3:
             return 0.5 * np.linalg.norm(np.cross(a, b), axis=1)
         return 0.5 * np.sqrt(np.maximum(0, (a * a).sum(1) * (b * b).sum(1) - (a * b).sum(1) ** 2))
 
-    def point_areas(self):
-        """(n,) a third of each vertex's one-ring area: the area it stands for."""
-        return np.bincount(self.faces.ravel(), weights=np.repeat(self.triangle_areas() / 3.0, 3),
+    def point_areas(self, lift: float | None = None):
+        """(n,) a third of each vertex's one-ring area: the area it stands for (lifted
+        as in :meth:`triangle_areas`)."""
+        return np.bincount(self.faces.ravel(),
+                           weights=np.repeat(self.triangle_areas(lift) / 3.0, 3),
                            minlength=self.n_points)
+
+    def _smoothing_weights(self):
+        return self.point_areas(0.0)
+
+    def _forget_areas(self):
+        self._area_cdf = None
+        self._cdf = None
+        self._cells = None
 
     _ring = None
 
@@ -450,7 +520,9 @@ class MeshSource(PointSetSource):
             self._ring = (indptr, np.ascontiguousarray(e[:, 1]))
         return self._ring
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
+                    lift=0.0, normal_scale=0.0):
+        self._prepare(lift, normal_scale)
         # a mesh's vertices are drawn as they are (the paper's protocol), or
         # by the area each stands for; sampling="surface" draws between them.
         # ``jitter`` is the point clouds' parameter; a mesh has its own.
@@ -541,6 +613,9 @@ class MeshSource(PointSetSource):
         return (1.0 - t)[:, None] * N + t[:, None] * self.normals[u]
 
     def _surface(self, n, rng):
+        if self._cdf is None:
+            area = self.triangle_areas()
+            self._cdf = np.cumsum(area) / area.sum()
         t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)
         w = _triangle_weights(rng, n)
         F = self.faces[t]

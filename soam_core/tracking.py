@@ -186,7 +186,8 @@ class ImplicitFrame(Source):
         N = g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-300)
         return X, N
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
+                    lift=0.0, normal_scale=0.0):
         X, N = self._draw_original(n, rng)
         W = np.ascontiguousarray((X - self.offset) * self.scale)
         return W, np.full(n, np.inf), np.zeros(n), N
@@ -222,9 +223,12 @@ class Reframed(Source):
         return np.ascontiguousarray((X / self.src.scale + self.src.offset - self.offset)
                                     * self.scale)
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
+                    lift=0.0, normal_scale=0.0):
+        # lengths of this frame are _k times the source's: its lift and scale shrink by _k
         X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                          vertex_jitter=vertex_jitter)
+                                          vertex_jitter=vertex_jitter, lift=lift / self._k,
+                                          normal_scale=normal_scale / self._k)
         return self._map(X), L * self._k, S * self._k, N
 
     def sample(self, n, rng):
@@ -262,9 +266,12 @@ class RigidFrame(Reframed):
         P = (P - self.centre) @ self.rot.T + self.centre + self.shift
         return np.ascontiguousarray((P - self.offset) * self.scale)
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
+                    lift=0.0, normal_scale=0.0):
+        # lengths of this frame are _k times the source's: its lift and scale shrink by _k
         X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                          vertex_jitter=vertex_jitter)
+                                          vertex_jitter=vertex_jitter, lift=lift / self._k,
+                                          normal_scale=normal_scale / self._k)
         return self._map(X), L * self._k, S * self._k, np.ascontiguousarray(N @ self.rot.T)
 
 
@@ -317,9 +324,11 @@ class TrackSource(Source):
     def normals_estimated(self):
         return getattr(self.frame, "normals_estimated", False)
 
-    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0):
+    def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
+                    lift=0.0, normal_scale=0.0):
         return self.frame.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                      vertex_jitter=vertex_jitter)
+                                      vertex_jitter=vertex_jitter, lift=lift,
+                                      normal_scale=normal_scale)
 
     def sample(self, n, rng):
         return self.frame.sample(n, rng)
