@@ -36,25 +36,27 @@ def smooth_normals(P: np.ndarray, N: np.ndarray, w: np.ndarray, scale: float, *,
     scale)^2)`` of the distance, over the neighbours on the same side only
     (``n_i . n_j > 0``, so the two sides of a thin part are not averaged into
     nothing), and normalised again.  A point with nothing to average (no weight,
-    no neighbour) keeps its normal.  The pairs are
-    gathered ``chunk`` points at a time, so memory stays linear in the points.
+    no neighbour) keeps its normal, and ``scale`` = 0 gives them all back as they
+    are.  The pairs are gathered ``chunk`` points at a time, so memory stays
+    linear in the points.
     """
-    P = np.asarray(P, dtype=np.float64)
     N = np.asarray(N, dtype=np.float64)
+    if not scale > 0 or len(N) < 2:
+        return N.copy()
+    P = np.asarray(P, dtype=np.float64)
     w = np.asarray(w, dtype=np.float64)
     out = N * w[:, None]
-    if scale > 0 and len(P) > 1:
-        tree = cKDTree(P)
-        for a in range(0, len(P), chunk):
-            b = min(a + chunk, len(P))
-            D = cKDTree(P[a:b]).sparse_distance_matrix(tree, 2.0 * scale,
-                                                       output_type="coo_matrix")
-            i, j, d = D.row + a, D.col, D.data  # d = 0 (the point itself) is not stored
-            keep = (N[i] * N[j]).sum(1) > 0
-            i, j, d = i[keep], j[keep], d[keep]
-            g = np.exp(-(d / scale) ** 2) * w[j]
-            for c in range(N.shape[1]):
-                out[a:b, c] += np.bincount(i - a, weights=g * N[j, c], minlength=b - a)
+    tree = cKDTree(P)
+    for a in range(0, len(P), chunk):
+        b = min(a + chunk, len(P))
+        D = cKDTree(P[a:b]).sparse_distance_matrix(tree, 2.0 * scale,
+                                                   output_type="coo_matrix")
+        i, j, d = D.row + a, D.col, D.data  # d = 0 (the point itself) is not stored
+        keep = (N[i] * N[j]).sum(1) > 0
+        i, j, d = i[keep], j[keep], d[keep]
+        g = np.exp(-(d / scale) ** 2) * w[j]
+        for c in range(N.shape[1]):
+            out[a:b, c] += np.bincount(i - a, weights=g * N[j, c], minlength=b - a)
     ln = np.linalg.norm(out, axis=1, keepdims=True)
     return np.where(ln > 0, out / np.where(ln > 0, ln, 1.0), N)  # nothing to average: as given
 

@@ -199,14 +199,15 @@ class PointSetSource(Source):
     def _forget_areas(self) -> None:
         self._area_cdf = None
 
-    def point_areas(self) -> np.ndarray:
+    def point_areas(self, lift: float | None = None) -> np.ndarray:
         """(n,) the area (the length, for a curve) each sample stands for, up to
         a common factor: the square of its local spacing (the spacing itself
         for a curve), clipped at :attr:`MAX_WEIGHT_RATIO` times the median.  With
-        a lift (:meth:`_prepare`) and normals, the area is that of the lifted
-        surface: times the stretch of the osculating fit's normal field."""
+        ``lift`` > 0 (default: the one :meth:`_prepare` was given) and normals, the
+        area is that of the lifted surface ``(x, lift * n)``: times the stretch of
+        the osculating fit's normal field."""
         w = self.local_spacing ** self.dim_hint
-        lift = self._view[0]
+        lift = self._view[0] if lift is None else lift
         if lift > 0 and self.normals is not None and self.dim_hint == 2 \
                 and self.ambient_dim == 3 and self.n_points > 9:
             # the lifted surface (x, lift n) stretches the tangent plane by the normal
