@@ -102,16 +102,21 @@ def test_sample_meshes(mesh, data_dir):
 @pytest.mark.slow
 def test_boot_keeps_singular_units(data_dir):
     """Known open problem (issue 2): in the boot's lace region (straps 1-2 units
-    thick, sharp creases) the default run stops growing and singular units
-    persist there: symptom (b).  What fails must be that, not a crash."""
+    thick, sharp creases) singular units persist: symptom (b), or, since the
+    signals follow the lifted surface (issue 10), a network still growing slowly
+    at 20 M signals (5.1 % in the last quarter, just over the 5 % of "refining"),
+    whose diagnosis names the singular units too.  What fails must be that, not a
+    crash or a false certificate."""
     src = load_input(str(data_dir / "boot.ply"))
     r = run(src, preset("default"), seed=1, max_signals=20_000_000)
     rep = r.report()
     assert not rep["converged"] and rep["homeomorphic"] is False
     d = rep["diagnosis"]
-    assert d["symptom"] == "b", d["explanation"]
+    assert d["symptom"] in ("b", "refining"), d["explanation"]
     sing = rep["counts"]["singular"]
     assert sing >= 3 and d["persistent_states"]["singular"] == sing
+    if d["symptom"] == "refining":  # and says that they are there
+        assert f"{sing} singular units persist" in d["explanation"]
 
 
 @pytest.mark.slow
