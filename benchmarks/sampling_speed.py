@@ -6,7 +6,8 @@ cloud's points on the flat disk of ``sample_jitter``) and with the defaults' jit
 osculating disk), and the kernel's time for the same batch on a grown network.  Every
 figure is a median over repeats in this one process; the ratios are the numbers to
 trust on a shared machine.  Also times the estimation of a cloud's normals (PCA, the
-spanning-tree walk and the spectral orientation), which is paid once per input.
+spanning-tree walk and the spectral orientation) and the smoothing of the normals at
+``normal_scale``, which are paid once per input.
 
     python benchmarks/sampling_speed.py [--mesh tests/data/bunny.ply] [--repeats 7]
 """
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from soam_core import load_input
+from soam_core.lfs import smooth_normals
 from soam_core.params import preset
 from soam_core.runner import feed, make_model
 
@@ -50,7 +52,9 @@ def main(argv=None) -> int:
         src = load_input(a.mesh, sampling=sampling, lfs=False)
         load = time.perf_counter() - t
         rng = np.random.default_rng(0)
-        kw = dict(weighted=True, jitter=p.sample_jitter)
+        # what feed draws with: area weights of the lifted surface, smoothed normals
+        kw = dict(weighted=True, jitter=p.sample_jitter, lift=p.normal_lift,
+                  normal_scale=p.normal_scale)
         src.sample_full(1000, rng, vertex_jitter=p.vertex_jitter, **kw)  # fits and caches
         base = _median_time(lambda: src.sample_full(n, rng, vertex_jitter=0.0, **kw), a.repeats)
         jit = _median_time(lambda: src.sample_full(n, rng, vertex_jitter=p.vertex_jitter, **kw),
@@ -63,6 +67,11 @@ def main(argv=None) -> int:
               f"with the jitter {1e6 * jit / n:.2f} µs/signal ({jit / base:.2f} ×); "
               f"kernel about {1e6 * max(kern, 0.0) / n:.2f} µs/signal at {m.n_units_} units "
               f"(jittered draw / kernel {jit / max(kern, 1e-9):.2f})")
+        given = src._given_normals if src._given_normals is not None else src.normals
+        sm = _median_time(lambda: smooth_normals(src.points, given, src._smoothing_weights(),
+                                                 p.normal_scale), max(1, a.repeats // 3))
+        print(f"  {sampling:8s}: normals smoothed at scale {p.normal_scale:g} in {sm:.2f} s "
+              f"for {src.n_points:,} points, once per input")
         if sampling == "cloud":
             est = _median_time(src.estimate_normals, max(1, a.repeats // 3))
             print(f"  cloud normals: {est:.2f} s for {src.n_points:,} points "
