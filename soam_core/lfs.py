@@ -28,7 +28,7 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def smooth_normals(P: np.ndarray, N: np.ndarray, w: np.ndarray, scale: float, *,
-                   chunk: int = 20000) -> np.ndarray:
+                   chunk: int = 20000, max_neighbours: int = 128) -> np.ndarray:
     """The unit normals ``N`` of the points ``P`` averaged at ``scale``.
 
     Each normal becomes the mean of the normals within ``2 * scale``, weighted
@@ -38,7 +38,12 @@ def smooth_normals(P: np.ndarray, N: np.ndarray, w: np.ndarray, scale: float, *,
     nothing), and normalised again.  A point with nothing to average (no weight,
     no neighbour) keeps its normal, and ``scale`` = 0 gives them all back as they
     are.  The pairs are gathered ``chunk`` points at a time, so memory stays
-    linear in the points.
+    linear in the points.  Where the sample is so dense that a ball of radius
+    ``2 * scale`` holds more than about ``max_neighbours`` points (the median
+    over up to 1,000 of them), the average is taken over every k-th point only
+    (weights times k), so that the cost stays near ``max_neighbours`` pairs per
+    point however dense the sample: a mean of that many normals is already
+    steady.  The choice of k is deterministic.
     """
     N = np.asarray(N, dtype=np.float64)
     if not scale > 0 or len(N) < 2:
@@ -47,16 +52,25 @@ def smooth_normals(P: np.ndarray, N: np.ndarray, w: np.ndarray, scale: float, *,
     w = np.asarray(w, dtype=np.float64)
     out = N * w[:, None]
     tree = cKDTree(P)
+    probe = P[:: max(1, len(P) // 1000)]
+    crowd = float(np.median(tree.query_ball_point(probe, 2.0 * scale, return_length=True)))
+    k = max(1, int(crowd // max_neighbours))
+    if k > 1:  # every k-th point stands for k
+        sub = np.arange(0, len(P), k)
+        tree = cKDTree(P[sub])
+        wk, Nk = w[sub] * k, N[sub]
+    else:
+        wk, Nk = w, N
     for a in range(0, len(P), chunk):
         b = min(a + chunk, len(P))
         D = cKDTree(P[a:b]).sparse_distance_matrix(tree, 2.0 * scale,
                                                    output_type="coo_matrix")
         i, j, d = D.row + a, D.col, D.data  # d = 0 (the point itself) is not stored
-        keep = (N[i] * N[j]).sum(1) > 0
+        keep = (N[i] * Nk[j]).sum(1) > 0
         i, j, d = i[keep], j[keep], d[keep]
-        g = np.exp(-(d / scale) ** 2) * w[j]
+        g = np.exp(-(d / scale) ** 2) * wk[j]
         for c in range(N.shape[1]):
-            out[a:b, c] += np.bincount(i - a, weights=g * N[j, c], minlength=b - a)
+            out[a:b, c] += np.bincount(i - a, weights=g * Nk[j, c], minlength=b - a)
     ln = np.linalg.norm(out, axis=1, keepdims=True)
     return np.where(ln > 0, out / np.where(ln > 0, ln, 1.0), N)  # nothing to average: as given
 

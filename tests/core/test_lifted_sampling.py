@@ -44,6 +44,24 @@ def test_smoothing_takes_out_normal_noise():
     assert np.array_equal(smooth_normals(P, N, np.ones(len(P)), 0.0), N)
 
 
+def test_smoothing_a_dense_sample_averages_over_every_kth_point():
+    """At spacing 0.5 about 450 points fall within 2 x the scale of each: with the
+    default cap of 128, every 3rd point stands for 3, and the noise goes as with
+    all of them (to within a degree)."""
+    rng = np.random.default_rng(1)
+    P = _grid(100, h=0.5)
+    N = np.column_stack([rng.normal(0, 0.3, (len(P), 2)), np.ones(len(P))])
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    up = np.tile([0.0, 0.0, 1.0], (len(P), 1))
+    inner = (P[:, :2].min(1) > 6) & (P[:, :2].max(1) < 49.5 - 6)
+    full = smooth_normals(P, N, np.ones(len(P)), 3.0, max_neighbours=10**6)
+    capped = smooth_normals(P, N, np.ones(len(P)), 3.0)
+    assert not np.allclose(capped, full)  # the cap was applied
+    err_full = np.median(_angle(full, up)[inner])
+    err_capped = np.median(_angle(capped, up)[inner])
+    assert err_capped < np.median(_angle(N, up)[inner]) / 5 and err_capped < err_full + 1.0
+
+
 def test_smoothing_keeps_the_two_sides_of_a_thin_part_apart():
     """Two sheets 1 apart facing away from each other (a thin plate, thinner than the
     scale): each side averages only with its own, so the normals stay exact; and a
