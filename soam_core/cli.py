@@ -139,8 +139,8 @@ def _resume(args):
     fixed = []
     if args.params or args.set or args.preset != "default":
         fixed.append("--preset/--params/--set")
-    if args.seed not in (0, state.seed):
-        fixed.append("--seed")
+    if args.seed is not None and args.seed != state.seed:  # given, and not the run's own
+        fixed.append(f"--seed (the checkpoint's run has seed {state.seed})")
     if args.sampling not in ("vertices", ident.get("sampling")):
         fixed.append("--sampling")
     if args.dim not in (None, state.params.dim):
@@ -182,7 +182,8 @@ def cmd_run(args) -> int:
             ident = input_identity(args.input, sampling=args.sampling, dim=args.dim,
                                    lfs=want_lfs)
         max_signals = DEFAULT_MAX_SIGNALS if args.max_signals is None else args.max_signals
-        state = start_run(source, params, seed=args.seed, max_signals=max_signals,
+        state = start_run(source, params, seed=0 if args.seed is None else args.seed,
+                          max_signals=max_signals,
                           has_boundary=True if args.open else None)
     every = args.checkpoint_every or DEFAULT_CHECKPOINT_EVERY
     if every < 1:
@@ -334,6 +335,10 @@ def _resume_track(args):
     if args.input or args.morph or args.params or args.set or args.preset != "default":
         raise ParameterError(f"{path}: --resume takes the frames and the parameters from the "
                              "checkpoint (give no INPUT, --morph, --preset, --params or --set)")
+    kept_seed = t.get("args", {}).get("seed") if isinstance(t.get("args"), dict) else None
+    if args.seed is not None and kept_seed is not None and args.seed != kept_seed:
+        raise ParameterError(f"{path}: --seed cannot change a checkpointed run (the "
+                             f"checkpoint's run has seed {kept_seed})")
     try:
         for k in _TRACK_KEPT:
             setattr(args, k, t["args"][k])
@@ -390,6 +395,8 @@ def cmd_track(args) -> int:
         raise ExportError(f"{args.checkpoint}: folder {Path(args.checkpoint).parent} does not "
                           "exist")
     if resume is None:
+        if args.seed is None:
+            args.seed = 0
         source = _track_source(args)
         params = _build_params(args, source.dim_hint)
         check_dim(source, params.dim, source.name)
@@ -487,7 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--params", metavar="FILE.json", help="parameters from a JSON file")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override one parameter (repeatable)")
-    r.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    r.add_argument("--seed", type=int, default=None,
+                   help="random seed (default: 0; with --resume, the checkpoint's)")
     r.add_argument("--noise", type=float, metavar="SIGMA", default=None,
                    help="add Gaussian noise of standard deviation SIGMA (working units of the "
                    "256 box) to every signal ([P09] §V.D); the same as --set noise=SIGMA")
@@ -549,7 +557,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override one parameter (repeatable)")
     t.add_argument("--sampling", choices=SAMPLINGS, default="vertices",
                    help="how mesh frames are sampled (as for soam run)")
-    t.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    t.add_argument("--seed", type=int, default=None,
+                   help="random seed (default: 0; with --resume, the checkpoint's)")
     t.add_argument("--out", metavar="DIR", help="write frames.csv, frames.json and the final "
                    "network.ply there")
     t.add_argument("--checkpoint", metavar="FILE.npz", help="save the whole run there "

@@ -209,6 +209,19 @@ def test_resume_refuses_to_change_the_run(mesh_checkpoint, capsys):
     assert "--set" in _bad(cp, capsys, "--set", "R=20")
 
 
+def test_resume_refuses_a_seed_that_is_not_the_runs_even_the_default(tmp_path, capsys):
+    """--seed 0 spelled out on a run saved with seed 2 is a different run, not the
+    default: refused, naming the checkpoint's seed; its own seed is accepted."""
+    cp = tmp_path / "run.npz"
+    assert main(["run", "sphere", "--seed", "2", "--max-signals", "3000",
+                 "--checkpoint", str(cp)]) == 1
+    err = _bad(cp, capsys, "--seed", "0")
+    assert "--seed" in err and "seed 2" in err
+    capsys.readouterr()
+    assert main(["run", "--resume", str(cp), "--seed", "2", "--max-signals", "4000"]) in (0, 1)
+    assert "Traceback" not in capsys.readouterr().err
+
+
 def test_run_without_input_is_one_line(capsys):
     assert main(["run"]) == 2
     assert "INPUT" in capsys.readouterr().err

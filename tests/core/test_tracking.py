@@ -265,6 +265,10 @@ def test_track_checkpoint_resumes_exactly(tmp_path, capsys, monkeypatch):
     assert main(["track", "--resume", str(ck), "--set", "R=30"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--resume takes the frames and the parameters" in err[0]
+    # nor its seed: a different one given is refused (0 too, the default of a new run)
+    assert main(["track", "--resume", str(ck), "--seed", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--seed" in err[0] and "seed 3" in err[0]
 
 
 def _frames_in(ck):
