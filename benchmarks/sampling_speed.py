@@ -68,7 +68,7 @@ def main(argv=None) -> int:
               f"kernel about {1e6 * max(kern, 0.0) / n:.2f} µs/signal at {m.n_units_} units "
               f"(jittered draw / kernel {jit / max(kern, 1e-9):.2f})")
         given = src._given_normals if src._given_normals is not None else src.normals
-        sm = _median_time(lambda: smooth_normals(src.points, given, src._smoothing_weights(),
+        sm = _median_time(lambda: smooth_normals(src.points, given, src._flat_areas(),
                                                  p.normal_scale), max(1, a.repeats // 3))
         print(f"  {sampling:8s}: normals smoothed at scale {p.normal_scale:g} in {sm:.2f} s "
               f"for {src.n_points:,} points, once per input")

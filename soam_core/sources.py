@@ -186,14 +186,16 @@ class PointSetSource(Source):
                 from .lfs import smooth_normals
 
                 self._smoothed[key[1]] = smooth_normals(
-                    self.points, self._given_normals, self._smoothing_weights(), key[1])
+                    self.points, self._given_normals, self._flat_areas(), key[1])
             self.normals = self._smoothed[key[1]]
             self._osc = None
         self._view = key
         self._forget_areas()
 
-    def _smoothing_weights(self) -> np.ndarray:
-        """The area each point stands for on the surface itself (not lifted)."""
+    def _flat_areas(self) -> np.ndarray:
+        """The area each point stands for on the surface itself (not lifted, not
+        clipped), up to a common factor: what its normal weighs when normals are
+        smoothed."""
         return self.local_spacing ** self.dim_hint
 
     def _forget_areas(self) -> None:
@@ -206,7 +208,7 @@ class PointSetSource(Source):
         ``lift`` > 0 (default: the one :meth:`_prepare` was given) and normals, the
         area is that of the lifted surface ``(x, lift * n)``: times the stretch of
         the osculating fit's normal field."""
-        w = self.local_spacing ** self.dim_hint
+        w = self._flat_areas()
         lift = self._view[0] if lift is None else lift
         if lift > 0 and self.normals is not None and self.dim_hint == 2 \
                 and self.ambient_dim == 3 and self.n_points > 9:
@@ -500,7 +502,7 @@ class MeshSource(PointSetSource):
                            weights=np.repeat(self.triangle_areas(lift) / 3.0, 3),
                            minlength=self.n_points)
 
-    def _smoothing_weights(self):
+    def _flat_areas(self):
         return self.point_areas(0.0)
 
     def _forget_areas(self):
