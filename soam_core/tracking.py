@@ -38,7 +38,7 @@ from . import _kernels as K
 from .io import INPUT_EXTENSIONS, InputError, load_input
 from .params import SOAMParams
 from .runner import RunResult, RunState, feed, finish_run, start_run
-from .sources import BOX_SIDE, Source
+from .sources import BOX_SIDE, Source, _blend, _triangle_weights
 from .states import UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles
 
@@ -173,11 +173,8 @@ class ImplicitFrame(Source):
 
     def _draw_original(self, n, rng):
         t = np.minimum(np.searchsorted(self._cdf, rng.random(n)), len(self.faces) - 1)
-        r1 = np.sqrt(rng.random(n))[:, None]
-        r2 = rng.random(n)[:, None]
         F = self.faces[t]
-        V = self.V
-        X = (1 - r1) * V[F[:, 0]] + r1 * (1 - r2) * V[F[:, 1]] + r1 * r2 * V[F[:, 2]]
+        X = _blend(self.V, _triangle_weights(rng, n), F[:, 0], F[:, 1], F[:, 2])
         for _ in range(self.newton):  # onto the exact level set
             g = self._grad(X)
             g2 = np.maximum((g * g).sum(1), 1e-300)
@@ -268,11 +265,10 @@ class RigidFrame(Reframed):
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
                     lift=0.0, normal_scale=0.0):
-        # lengths of this frame are _k times the source's: its lift and scale shrink by _k
-        X, L, S, N = self.src.sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
-                                          vertex_jitter=vertex_jitter, lift=lift / self._k,
-                                          normal_scale=normal_scale / self._k)
-        return self._map(X), L * self._k, S * self._k, np.ascontiguousarray(N @ self.rot.T)
+        X, L, S, N = super().sample_full(n, rng, jitter=jitter, weighted=weighted, spread=spread,
+                                         vertex_jitter=vertex_jitter, lift=lift,
+                                         normal_scale=normal_scale)
+        return X, L, S, np.ascontiguousarray(N @ self.rot.T)  # positions mapped by _map
 
 
 class TrackSource(Source):
