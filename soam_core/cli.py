@@ -335,10 +335,7 @@ def _resume_track(args):
     if args.input or args.morph or args.params or args.set or args.preset != "default":
         raise ParameterError(f"{path}: --resume takes the frames and the parameters from the "
                              "checkpoint (give no INPUT, --morph, --preset, --params or --set)")
-    kept_seed = t.get("args", {}).get("seed") if isinstance(t.get("args"), dict) else None
-    if args.seed is not None and kept_seed is not None and args.seed != kept_seed:
-        raise ParameterError(f"{path}: --seed cannot change a checkpointed run (the "
-                             f"checkpoint's run has seed {kept_seed})")
+    given_seed = args.seed
     try:
         for k in _TRACK_KEPT:
             setattr(args, k, t["args"][k])
@@ -347,6 +344,9 @@ def _resume_track(args):
         next_frame, saved = int(t["next_frame"]), t["files"]
     except (KeyError, TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: inconsistent track checkpoint ({e})") from None
+    if given_seed is not None and given_seed != args.seed:
+        raise ParameterError(f"{path}: --seed cannot change a checkpointed run (the "
+                             f"checkpoint's run has seed {args.seed})")
     try:
         now = _track_files(args)
     except (OSError, InputError) as e:
