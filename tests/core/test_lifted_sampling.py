@@ -26,16 +26,23 @@ def _grid(n, z=0.0, h=2.5):
     return np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)])
 
 
+def _noisy_plane(n, h, seed):
+    """An n x n grid of spacing h in z = 0 whose normals are off by ~20° at random:
+    the points, the normals, the true normal and the points at least 6 from the edge."""
+    rng = np.random.default_rng(seed)
+    P = _grid(n, h=h)
+    N = np.column_stack([rng.normal(0, 0.3, (len(P), 2)), np.ones(len(P))])
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    up = np.tile([0.0, 0.0, 1.0], (len(P), 1))
+    inner = (P[:, :2].min(1) > 6) & (P[:, :2].max(1) < (n - 1) * h - 6)
+    return P, N, up, inner
+
+
 # ------------------------------------------------------------------ smoothing
 def test_smoothing_takes_out_normal_noise():
     """A plane whose normals are off by ~20° at random: averaged at scale 3 (spacing
     1) they are off by a few degrees, and scale 0 leaves them as they are."""
-    rng = np.random.default_rng(0)
-    P = _grid(40, h=1.0)
-    N = np.column_stack([rng.normal(0, 0.3, (len(P), 2)), np.ones(len(P))])
-    N /= np.linalg.norm(N, axis=1, keepdims=True)
-    up = np.tile([0.0, 0.0, 1.0], (len(P), 1))
-    inner = (P[:, :2].min(1) > 6) & (P[:, :2].max(1) < 39 - 6)
+    P, N, up, inner = _noisy_plane(40, 1.0, 0)
     before = np.median(_angle(N, up)[inner])
     S = smooth_normals(P, N, np.ones(len(P)), 3.0)
     after = np.median(_angle(S, up)[inner])
@@ -48,12 +55,7 @@ def test_smoothing_a_dense_sample_averages_over_every_kth_point():
     """At spacing 0.5 about 450 points fall within 2 x the scale of each: with the
     default cap of 128, every 3rd point stands for 3, and the noise goes as with
     all of them (to within a degree)."""
-    rng = np.random.default_rng(1)
-    P = _grid(100, h=0.5)
-    N = np.column_stack([rng.normal(0, 0.3, (len(P), 2)), np.ones(len(P))])
-    N /= np.linalg.norm(N, axis=1, keepdims=True)
-    up = np.tile([0.0, 0.0, 1.0], (len(P), 1))
-    inner = (P[:, :2].min(1) > 6) & (P[:, :2].max(1) < 49.5 - 6)
+    P, N, up, inner = _noisy_plane(100, 0.5, 1)
     full = smooth_normals(P, N, np.ones(len(P)), 3.0, max_neighbours=10**6)
     capped = smooth_normals(P, N, np.ones(len(P)), 3.0)
     assert not np.allclose(capped, full)  # the cap was applied
