@@ -111,6 +111,16 @@ class Source:
                 "scale": self.scale, "offset": np.asarray(self.offset).tolist()}
 
 
+def _mirror_agreement(N: np.ndarray, P: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """n_i . m(n_j) for each pair (i, j): m reflects across the plane that bisects
+    P_i P_j at right angles.  +1 when the two normals are those of a common circle
+    through both points (facing the same way along it), -1 when one is flipped."""
+    d = P[j] - P[i]
+    ln = np.linalg.norm(d, axis=1, keepdims=True)
+    d = d / np.where(ln > 0, ln, 1.0)
+    return (N[i] * N[j]).sum(1) - 2.0 * (N[i] * d).sum(1) * (N[j] * d).sum(1)
+
+
 def _median_nn(dist: np.ndarray) -> float:
     """Median nearest-other-point distance from k-NN distances (first column is
     the point itself), ignoring exact duplicates."""
@@ -280,18 +290,26 @@ class PointSetSource(Source):
         """(n, 3) unit normals of a surface sample in R^3, with consistent signs.
 
         A point's normal is the least principal direction of its 8 nearest
-        samples.  The signs are made to agree by walking a minimum spanning tree
-        of the k-NN graph (Hoppe et al., "Surface reconstruction from unorganized
-        points", SIGGRAPH 1992) whose edge from p to q costs 1 - |n_p . n_q|
-        (turn where the normals are nearly parallel first) plus the sine of
-        the angle between q - p and the tangent plane at p: a neighbour that
-        lies along p's normal is on the far side of a thin part, and the walk
-        crosses there only if there is no other way.  Each connected piece
-        starts from its point of largest x, whose normal is made to point
-        along +x (outward, for a closed surface).  A walk that crosses a thin
-        part once still flips everything beyond it (boat: 42 % of its points in
-        one piece), so the walk's signs are then made to agree globally
-        (:meth:`_orient_spectral`).
+        samples.  The signs are made to agree along the k-NN graph (Hoppe et
+        al., "Surface reconstruction from unorganized points", SIGGRAPH 1992),
+        judged by the *mirror agreement* of each edge p-q: n_p . m(n_q), where
+        m reflects across the plane that bisects p-q at right angles
+        (:func:`_mirror_agreement`).  Two points of a common circle or sphere
+        have normals that are each other's mirror images, however far the
+        surface turns between them, so the test is right where the plain
+        n_p . n_q is wrong: across a sharp crease, across the two sides of a
+        thin part, and across a narrow gap whose sides face each other; on a
+        gently curved surface the two agree.  First a minimum spanning tree of
+        the graph whose edge costs 1 - |agreement| is walked; each connected
+        piece starts from its point of largest x, whose normal is made to
+        point along +x (outward, for a closed surface).  A walk that takes one
+        wrong edge flips everything beyond it (boat: 42 % of its points in one
+        piece), so the signs are then made to agree globally
+        (:meth:`_orient_spectral`).  Pieces of the k-NN graph that do not
+        reach each other (a densely sampled detail whose 8 nearest neighbours
+        all lie within it) are linked to the rest by their shortest edges out
+        (:meth:`_bridged`), so that they are oriented with it rather than by
+        their own largest x.
         """
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import breadth_first_order, connected_components, \
@@ -303,12 +321,9 @@ class PointSetSource(Source):
         if self._tangents is None:  # the same fit gives the jitter's tangent frames
             self._tangents = self._tangents_from(vec)
         nrm = np.ascontiguousarray(vec[:, :, 0])
-        rows = np.repeat(np.arange(n), self._knn.shape[1])
-        cols = self._knn.ravel()
-        dv = P[cols] - P[rows]
-        dl = np.linalg.norm(dv, axis=1)
-        across = np.abs((dv * nrm[rows]).sum(1)) / np.where(dl > 0, dl, 1.0)
-        w = 1.0 - np.abs((nrm[rows] * nrm[cols]).sum(1)) + across + 1e-6
+        rows, cols = self._bridged(np.repeat(np.arange(n), self._knn.shape[1]),
+                                   self._knn.ravel())
+        w = 1.0 - np.abs(_mirror_agreement(nrm, P, rows, cols)) + 1e-6
         G = coo_matrix((w, (rows, cols)), shape=(n, n)).tocsr()
         T = minimum_spanning_tree(G.maximum(G.T))
         T = T.maximum(T.T)
@@ -320,22 +335,79 @@ class PointSetSource(Source):
             if nrm[root, 0] < 0:
                 sign[root] = -1.0
             seq, pred = breadth_first_order(T, root, directed=False)
-            agree = np.where((nrm[seq[1:]] * nrm[pred[seq[1:]]]).sum(1) < 0, -1.0, 1.0)
-            for v, a in zip(seq[1:].tolist(), agree.tolist()):  # parents come first
+            child = seq[1:]
+            agree = np.where(_mirror_agreement(nrm, P, pred[child], child) < 0, -1.0, 1.0)
+            for v, a in zip(child.tolist(), agree.tolist()):  # parents come first
                 sign[v] = sign[pred[v]] * a
         nrm *= sign[:, None]
+        dv = P[cols] - P[rows]
+        dl = np.linalg.norm(dv, axis=1)
+        across = np.abs((dv * nrm[rows]).sum(1)) / np.where(dl > 0, dl, 1.0)
         return self._orient_spectral(nrm, rows, cols, across, lab, order[at])
 
-    #: a k-NN edge's weight in the spectral orientation is (1 - sine of its angle to
-    #: the tangent plane) to this power: 0.22 at 10°, 0.004 at 30°, so that only
-    #: neighbours along the surface vote, not the far side of a thin part
-    ORIENT_POWER = 8
+    #: links from a piece of the k-NN graph to the rest: at most this many, the shortest
+    BRIDGES = 8
+
+    def _bridged(self, rows, cols):
+        """The k-NN graph's edges ``(rows, cols)`` plus, for each of its connected
+        pieces but the largest, its :attr:`BRIDGES` shortest edges to points of
+        other pieces (both ways), found among each point's 32 nearest samples,
+        or, for a piece none of whose points has another piece that near, by a
+        search over all the points outside it (for the 50 largest such pieces;
+        the rest stay apart)."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        n = self.n_points
+        k, lab = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)),
+                                                 shape=(n, n)), directed=False)
+        if k == 1:
+            return rows, cols
+        size = np.bincount(lab)
+        small = np.flatnonzero(lab != np.argmax(size))
+        tree = cKDTree(self.points)
+        d, j = tree.query(self.points[small], k=min(33, n), workers=-1)
+        out = lab[j] != lab[small][:, None]
+        first = np.where(out.any(1), out.argmax(1), -1)
+        has = first >= 0
+        p_i = small[has]
+        q_i = j[has, first[has]]
+        dist = d[has, first[has]]
+        add_r, add_c = [], []
+        # per piece: its shortest links (sorted by piece, then by length)
+        o = np.lexsort((dist, lab[p_i]))
+        p_i, q_i, pl = p_i[o], q_i[o], lab[p_i[o]]
+        start = np.flatnonzero(np.r_[True, pl[1:] != pl[:-1]])
+        rank = np.arange(len(pl)) - np.repeat(start, np.diff(np.r_[start, len(pl)]))
+        keep = rank < self.BRIDGES
+        add_r.append(p_i[keep])
+        add_c.append(q_i[keep])
+        linked = np.zeros(k, dtype=bool)
+        linked[pl] = True
+        linked[np.argmax(size)] = True
+        lonely = np.flatnonzero(~linked)
+        for c in lonely[np.argsort(-size[lonely], kind="stable")][:50]:
+            inside = np.flatnonzero(lab == c)
+            outside = np.flatnonzero(lab != c)
+            dd, jj = cKDTree(self.points[outside]).query(self.points[inside], k=1)
+            best = np.argsort(dd, kind="stable")[:self.BRIDGES]
+            add_r.append(inside[best])
+            add_c.append(outside[jj[best]])
+        ar = np.concatenate(add_r)
+        ac = np.concatenate(add_c)
+        return np.concatenate([rows, ar, ac]), np.concatenate([cols, ac, ar])
+
+    #: a graph edge's weight in the spectral orientation is (1 - sine of its angle to
+    #: the tangent plane) to this power: 0.68 at 10°, 0.25 at 30°, so that edges along
+    #: the surface count most; the mirror agreement makes the far side of a thin part
+    #: a witness too, at a lower weight
+    ORIENT_POWER = 2
 
     def _orient_spectral(self, nrm, rows, cols, across, lab, roots):
         """The signs of ``nrm`` (already walked along the spanning tree) made to agree
-        globally: the leading eigenvector of the signed agreement matrix of the k-NN
-        graph (an edge's entry the sign of n_p . n_q, weighted by how tangential the
-        edge is and by |n_p . n_q|, normalised by the degrees) is the relaxation of
+        globally: the leading eigenvector of the signed agreement matrix of the graph
+        (an edge's entry its mirror agreement, weighted by how tangential the edge
+        is, normalised by the degrees) is the relaxation of
         the sign assignment that agrees with the most weight (for a graph whose signs
         can all agree, exactly that assignment).  A walk that crossed a thin part once
         flips everything beyond; the eigenvector does not depend on one edge.  Each
@@ -346,7 +418,7 @@ class PointSetSource(Source):
         from scipy.sparse.linalg import ArpackError, eigsh
 
         n = self.n_points
-        dot = (nrm[rows] * nrm[cols]).sum(1)
+        dot = _mirror_agreement(nrm, self.points, rows, cols)
         a = (1.0 - np.minimum(across, 1.0)) ** self.ORIENT_POWER * np.abs(dot)
         W = coo_matrix((a * np.sign(dot), (rows, cols)), shape=(n, n)).tocsr()
         W = 0.5 * (W + W.T)

@@ -452,3 +452,75 @@ def test_spectral_orientation_undoes_a_flipped_region():
     lab = np.zeros(n, dtype=np.int64)
     out = cloud._orient_spectral(bad, rows, cols, across, lab, [int(np.argmax(P[:, 0]))])
     assert ((out * radial).sum(1) > 0).all()
+
+
+# --- estimated normals: signs by mirror agreement -----------------------------
+
+def test_mirror_agreement_holds_on_a_circle_however_far_it_turns():
+    """Two points of a circle with its outward normals agree (+1) at any angle
+    between them, up to nearly opposite points; flipping one gives -1.  The plain
+    n_p . n_q is negative beyond 90°: it calls a sharp crease or the two sides of a
+    thin part a flip.  Across a thin plate (outward normals opposite, facing away)
+    and across a narrow gap (normals facing each other) the mirror test agrees."""
+    from soam_core.sources import _mirror_agreement
+
+    t = np.radians([0.0, 10.0, 60.0, 120.0, 170.0])
+    P = np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], axis=1)
+    N = P.copy()
+    i = np.zeros(4, dtype=np.int64)
+    j = np.arange(1, 5)
+    assert np.allclose(_mirror_agreement(N, P, i, j), 1.0)
+    assert np.allclose(_mirror_agreement(N * np.array([[1], [-1], [-1], [-1], [-1]]), P, i, j),
+                       -1.0)
+    assert ((N[i] * N[j]).sum(1)[2:] < 0).all()  # the plain test calls 120° and 170° flips
+    plate = np.array([[0.0, 0, 0], [0.0, 0, 0.02]])  # the two sides, 0.02 apart
+    i1, j1 = np.array([0]), np.array([1])
+    assert np.isclose(_mirror_agreement(np.array([[0.0, 0, -1], [0, 0, 1]]), plate, i1, j1), 1)
+    assert np.isclose(_mirror_agreement(np.array([[0.0, 0, 1], [0, 0, -1]]), plate, i1, j1), 1)
+    assert np.isclose(_mirror_agreement(np.array([[0.0, 0, 1], [0, 0, 1]]), plate, i1, j1), -1)
+
+
+@pytest.mark.parametrize("name, most", [("boot", 0.02), ("thing_697224", 0.005),
+                                        ("knight_sparse", 0.055)])
+def test_estimated_normals_keep_their_signs_at_creases_and_thin_parts(data_dir, name, most):
+    """The estimated normals' signs agree with the mesh's own (up to one global sign)
+    on all but a few points: boot's laces and tongue, thing_697224's sharp CAD creases
+    and the 502 points of knight_sparse.  Judged by the plain n_p . n_q the signs were
+    wrong on 3.98 %, 1.62 % and 7.17 % of their points."""
+    cloud = load_input(str(data_dir / f"{name}.ply"), sampling="cloud")
+    mesh = load_input(str(data_dir / f"{name}.ply"))
+    d = (cloud.normals * mesh.normals).sum(1)
+    flipped = min(np.mean(d < 0), np.mean(d > 0))
+    assert flipped < most, flipped
+
+
+def test_a_piece_the_nearest_neighbours_do_not_reach_is_oriented_with_the_rest():
+    """A densely sampled cap on the -x side of a sphere, with a gap around it wider
+    than the sphere's spacing: no point's 8 nearest neighbours cross the gap, so the
+    cap is a piece of its own.  Oriented alone, from its largest x (its rim, facing
+    -x), it came out inward; linked to the rest by its shortest edges out, it
+    points outward like the sphere."""
+    k = np.arange(3000) + 0.5
+    phi = np.arccos(1 - 2 * k / 3000)
+    th = np.pi * (1 + 5 ** 0.5) * k
+    S = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1)
+    S = S[np.arccos(np.clip(-S[:, 0], -1, 1)) > 0.25]  # a hole around -x
+    g = np.linspace(-0.1, 0.1, 15)
+    yy, zz = np.meshgrid(g, g)
+    keep = yy ** 2 + zz ** 2 < 0.1 ** 2
+    cap = np.stack([-np.sqrt(1 - yy[keep] ** 2 - zz[keep] ** 2), yy[keep], zz[keep]], axis=1)
+    P = np.vstack([S, cap])
+    cloud = PointSetSource(P, name="capped", estimate_normals=True)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = cloud.n_points
+    rows = np.repeat(np.arange(n), cloud._knn.shape[1])
+    pieces, _ = connected_components(coo_matrix((np.ones(len(rows)), (rows, cloud._knn.ravel())),
+                                                shape=(n, n)), directed=False)
+    assert pieces == 2  # the cap is a piece of the k-NN graph by itself
+    c = -cloud.offset * cloud.scale
+    radial = (cloud.points - c) / np.linalg.norm(cloud.points - c, axis=1, keepdims=True)
+    out = (cloud.normals * radial).sum(1)
+    assert (out[len(S):] > 0).all()  # the cap points outward
+    assert (out > 0).mean() > 0.99
