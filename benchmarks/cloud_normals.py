@@ -1,0 +1,85 @@
+"""How well a bare cloud's estimated normals match its mesh's own: signs and directions.
+
+For each mesh of the development set (or the ones given), its vertices are taken as a
+bare point cloud and their normals estimated as ``--sampling cloud`` does
+(:meth:`soam_core.sources.PointSetSource.estimate_normals`).  Printed per mesh:
+
+* flipped: the share of points whose estimated normal points the other way from the
+  mesh's vertex normal, up to one global sign (only consistency matters to the lift);
+* off 30°: the share whose direction, sign aside, is more than 30° from the mesh's;
+* the time of the estimate (PCA, the spanning-tree walk, the spectral step).
+
+The mesh's vertex normals are a reference, not the truth: at a sharp CAD crease a vertex
+normal is the bisector of the faces, and an estimate that takes one face's normal there
+counts as off.
+
+    python benchmarks/cloud_normals.py [--meshes ../shared/meshes] [--only a,b]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from soam_core import load_input
+from soam_core.sources import PointSetSource
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def measure(path: Path) -> dict:
+    mesh = load_input(str(path))
+    t = time.perf_counter()
+    cloud = PointSetSource(mesh.points, name=path.stem, estimate_normals=True)
+    dt = time.perf_counter() - t
+    d = (cloud.normals * mesh.normals).sum(1)
+    flipped = min(float(np.mean(d < 0)), float(np.mean(d > 0)))
+    off = float(np.mean(np.abs(d) < np.cos(np.radians(30.0))))
+    return {"mesh": path.stem, "points": cloud.n_points, "flipped": flipped, "off30": off,
+            "seconds": dt}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"),
+                    help="a folder of .ply meshes with a catalogue.json (default ../shared/meshes)")
+    ap.add_argument("--only", default=None, help="comma-separated mesh names")
+    args = ap.parse_args(argv)
+    folder = Path(args.meshes)
+    cat = folder / "catalogue.json"
+    if args.only:
+        names = [s.strip() for s in args.only.split(",") if s.strip()]
+    elif cat.exists():
+        names = [e["name"] for e in json.loads(cat.read_text(encoding="utf-8"))]
+    else:
+        names = sorted(p.stem for p in folder.glob("*.ply"))
+    if not names:
+        print(f"{folder}: no meshes")
+        return 1
+    print(f"# estimated normals of bare clouds against their meshes' vertex normals ({folder})")
+    print(f"{'mesh':16} {'points':>7} {'flipped':>8} {'off 30°':>8} {'seconds':>8}")
+    rows = []
+    for name in names:
+        path = folder / f"{name}.ply"
+        if not path.exists():
+            print(f"{name:16} missing: {path}")
+            continue
+        r = measure(path)
+        rows.append(r)
+        print(f"{r['mesh']:16} {r['points']:7,} {100 * r['flipped']:7.2f}% {100 * r['off30']:7.2f}% "
+              f"{r['seconds']:8.2f}", flush=True)
+    if rows:
+        fl = [r["flipped"] for r in rows]
+        print(f"# {len(rows)} clouds: median flipped {100 * statistics.median(fl):.2f} %, "
+              f"mean {100 * statistics.mean(fl):.2f} %; over 1 %: {sum(f > 0.01 for f in fl)}, "
+              f"over 5 %: {sum(f > 0.05 for f in fl)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
