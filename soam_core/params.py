@@ -78,7 +78,7 @@ class SOAMParams:
     cloud_normals: str = _choice("estimate", CLOUD_NORMALS,
                                  "Point clouds of a surface in R^3: estimate each point's normal "
                                  "(principal directions of its 8 nearest samples, signs made "
-                                 "consistent along a minimum spanning tree), so that the "
+                                 "to agree by mirror along the neighbour graph), so that the "
                                  "normal-aware competition and the position-and-normal lift act "
                                  "on clouds as on meshes (none = clouds carry no normals).",
                                  live=False)
