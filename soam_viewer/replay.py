@@ -80,17 +80,26 @@ class TimelineMixin:
             self._live_topology = self._topology
         self.keyframe_index = i
         f = frames[i]
-        topo = None
-        for g in reversed(frames[:i + 1]):  # the newest topology known at that moment
-            if g.topology is not None:
-                topo = (g.snapshot.signals, g.topology)
-                break
-        self._topology = topo
-        self.scene.show_frame(f)
+        self._topology = self._topology_at(frames, i)
+        self._show_recorded(f)
         self._update_numbers(f)
         self.chart.set_cursor(f.snapshot.signals)
         self.timeline.set_count(len(frames), i)
         self._sync_timeline()
+
+    @staticmethod
+    def _topology_at(frames, i):
+        """(signals, topology) newest among ``frames[:i + 1]``, or None."""
+        for g in reversed(frames[:i + 1]):
+            if g.topology is not None:
+                return (g.snapshot.signals, g.topology)
+        return None
+
+    def _show_recorded(self, f) -> None:
+        """Draw a kept frame as it was: with a tracking run, the banner, caption,
+        input points and chart marks of the frame its signals came from too."""
+        self._update_tracking(f)
+        self.scene.show_frame(f)
 
     def go_live(self) -> None:
         """Back to the network as it is now."""
@@ -101,7 +110,7 @@ class TimelineMixin:
         self._topology = self._live_topology
         self.chart.set_cursor(None)
         if self._drawn is not None:
-            self.scene.show_frame(self._drawn)
+            self._show_recorded(self._drawn)
             self._update_numbers(self._drawn)
         self.timeline.set_count(len(self.keyframes))
         self._sync_timeline()
@@ -144,7 +153,8 @@ class TimelineMixin:
                               last: int | None = None) -> Path | None:
         """Write keyframes ``first..last`` as a movie at ``fps`` (default: the bar's
         speed), drawing each one in the 3D view; the view shown before comes back."""
-        frames = self.keyframes.frames()[first:None if last is None else last + 1]
+        every = self.keyframes.frames()
+        frames = every[first:None if last is None else last + 1]
         if not frames:
             raise ValueError("the timeline has no keyframes yet")
         if self.controller.playing:
@@ -154,10 +164,12 @@ class TimelineMixin:
         rec.start()
         live_rec, self.scene.recorder = self.scene.recorder, None  # not into a live movie
         shown = self.keyframe_index
+        kept_topology = self._topology
         sb = self.statusBar()
         try:
             for k, f in enumerate(frames):
-                self.scene.show_frame(f)
+                self._topology = self._topology_at(every, first + k)
+                self._show_recorded(f)
                 rec.append(self.scene.screenshot())
                 if k % 5 == 0:
                     sb.showMessage(f"Writing the timeline movie: frame {k + 1}/{len(frames)}")
@@ -169,10 +181,11 @@ class TimelineMixin:
             raise
         finally:
             self.scene.recorder = live_rec
+            self._topology = kept_topology
             if shown is not None:
                 self.show_keyframe(shown)
             elif self._drawn is not None:
-                self.scene.show_frame(self._drawn)
+                self._show_recorded(self._drawn)
         sb.showMessage(f"Saved {out} ({rec.frames} frames at {fps} fps)", 8000)
         return out
 

@@ -99,3 +99,32 @@ def test_a_movie_records_the_tracking(make_window, qtbot, tmp_path):
     assert w.stop_recording() == path
     nframes, _ = imageio_ffmpeg.count_frames_and_secs(str(path))
     assert nframes == n
+
+
+def test_scrubbing_back_shows_the_frame_a_keyframe_came_from(make_window, qtbot):
+    """A keyframe of an earlier frame, shown from the timeline, brings back that
+    frame's banner, caption, slider position and input points (the worker's frame
+    stays where it is); going live brings back the live frame's."""
+    w = make_window(None, autoplay=False)
+    src = _open(w, qtbot, "rigid", 3, base="sphere", autoplay=False)
+    w.track_play.setChecked(False)
+    x0 = w.scene._input_points[:, 0].mean()
+    w.controller.step()
+    qtbot.waitUntil(lambda: any(f.track_frame == 0 for f in w.keyframes.frames()),
+                    timeout=20_000)
+    w.track_slider.setValue(2)
+    qtbot.waitUntil(lambda: src.index == 2, timeout=20_000)
+    w.controller.step()
+    qtbot.waitUntil(lambda: w._drawn is not None and w._drawn.track_frame == 2
+                    and w.keyframes.frames()[-1].track_frame == 2, timeout=20_000)
+    assert "frame 3/3" in w.banner.text()
+    first = next(i for i, f in enumerate(w.keyframes.frames()) if f.track_frame == 0)
+    w.show_keyframe(first)
+    assert "frame 1/3" in w.banner.text() and "frame 1/3" in w.scene.caption_note
+    assert w.track_slider.value() == 0 and src.index == 2  # shown, not moved to
+    assert w.scene._input_points[:, 0].mean() == pytest.approx(x0, abs=1.0)
+    w.go_live()
+    assert "frame 3/3" in w.banner.text() and "frame 3/3" in w.scene.caption_note
+    assert w.track_slider.value() == 2
+    assert w.scene._input_points[:, 0].mean() - x0 == pytest.approx(25.0, abs=1.0)
+    assert w.errors == []
