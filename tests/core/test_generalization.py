@@ -256,6 +256,13 @@ def _sign_agreement(est, ref):
     return max(np.mean(d > 0.9), np.mean(d < -0.9))
 
 
+def _flipped_share(est, ref):
+    """The share of points whose normal in ``est`` points away from ``ref``'s, up to
+    one global sign (only consistency matters to the lift)."""
+    d = (est * ref).sum(1)
+    return min(np.mean(d < 0), np.mean(d > 0))
+
+
 def test_estimated_cloud_normals_agree_with_the_meshs_with_one_sign(data_dir):
     """PCA gives each point's normal line; the spanning-tree walk must give the
     whole torus one consistent side (the mesh's normals, or all flipped)."""
@@ -275,8 +282,7 @@ def test_the_walk_does_not_cross_thin_parts(data_dir):
     leaving a point along its normal under 0.3 %."""
     cloud = load_input(str(data_dir / "homer.ply"), sampling="cloud")
     mesh = load_input(str(data_dir / "homer.ply"))
-    d = (cloud.normals * mesh.normals).sum(1)
-    assert min(np.mean(d < 0), np.mean(d > 0)) < 0.01
+    assert _flipped_share(cloud.normals, mesh.normals) < 0.01
 
 
 def test_cloud_normals_none_feeds_no_normals(data_dir):
@@ -428,8 +434,7 @@ def test_estimated_normals_agree_across_a_thin_hull(data_dir):
     signs agree with the mesh's own normals almost everywhere (one global sign)."""
     cloud = load_input(str(data_dir / "boat.ply"), sampling="cloud")
     mesh = load_input(str(data_dir / "boat.ply"))
-    d = (cloud.normals * mesh.normals).sum(1)
-    flipped = min(np.mean(d < 0), np.mean(d > 0))
+    flipped = _flipped_share(cloud.normals, mesh.normals)
     assert flipped < 0.01, flipped
 
 
@@ -489,8 +494,7 @@ def test_estimated_normals_keep_their_signs_at_creases_and_thin_parts(data_dir, 
     wrong on 3.98 %, 1.62 % and 7.17 % of their points."""
     cloud = load_input(str(data_dir / f"{name}.ply"), sampling="cloud")
     mesh = load_input(str(data_dir / f"{name}.ply"))
-    d = (cloud.normals * mesh.normals).sum(1)
-    flipped = min(np.mean(d < 0), np.mean(d > 0))
+    flipped = _flipped_share(cloud.normals, mesh.normals)
     assert flipped < most, flipped
 
 
