@@ -528,3 +528,72 @@ def test_a_piece_the_nearest_neighbours_do_not_reach_is_oriented_with_the_rest()
     out = (cloud.normals * radial).sum(1)
     assert (out[len(S):] > 0).all()  # the cap points outward
     assert (out > 0).mean() > 0.99
+
+
+# --- benchmarks/cloud_ablation.py: a cloud with its estimates swapped for its mesh's ----
+
+def _cloud_ablation():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "cloud_ablation.py"
+    spec = importlib.util.spec_from_file_location("cloud_ablation", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _distance_to_faces(X, V, F):
+    """Each point's distance to the nearest of the triangles ``V[F]`` whose plane
+    it projects into (brute force, for a small mesh)."""
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    n = np.cross(B - A, C - A)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    out = np.full(len(X), np.inf)
+    for i, x in enumerate(X):
+        h = ((x - A) * n).sum(1)
+        p = x - h[:, None] * n
+        inside = np.ones(len(F), dtype=bool)
+        for P0, P1 in ((A, B), (B, C), (C, A)):
+            inside &= (np.cross(P1 - P0, p - P0) * n).sum(1) >= -1e-9
+        if inside.any():
+            out[i] = np.abs(h[inside]).min()
+    return out
+
+
+def test_cloud_ablation_swaps_exactly_the_named_ingredients(data_dir):
+    ab = _cloud_ablation()
+    path = str(data_dir / "torus.ply")
+    mesh = load_input(path)
+    plain = ab.hybrid_source(path, ())
+    assert plain.normals_estimated and not np.allclose(plain.normals, mesh.normals)
+    assert np.allclose(ab.hybrid_source(path, ("normals",)).normals, mesh.normals)
+    assert isinstance(ab.hybrid_source(path, ("mesh",)), MeshSource)
+
+    def signals(src):
+        X, _, _, N = src.sample_full(300, np.random.default_rng(0), weighted=True,
+                                     vertex_jitter=0.5, lift=6.0, normal_scale=0.0)
+        return X, N
+
+    # cells: every signal lies on one of the mesh's own (flat) triangles; the cloud's
+    # osculating disks are curved, off the coarse torus's faces
+    X, N = signals(ab.hybrid_source(path, ("cells",)))
+    assert _distance_to_faces(X, mesh.points, mesh.faces).max() < 1e-6
+    X0, _ = signals(plain)
+    assert np.median(_distance_to_faces(X0, mesh.points, mesh.faces)) > 1e-3
+    # the cells' normals are blends of unit normals of one face's corners
+    assert np.isfinite(N).all() and (np.linalg.norm(N, axis=1) > 0.9).all()
+    # weights: the draws follow the mesh's area weights, not the cloud's spacing
+    w = ab.hybrid_source(path, ("weights",))
+    w._prepare(6.0, 0.0)
+    mesh._prepare(6.0, 0.0)
+    assert np.allclose(w.point_areas(), mesh.point_areas())
+    assert not np.allclose(plain.point_areas(6.0), mesh.point_areas())
+
+
+def test_cloud_ablation_names_a_bad_variant():
+    ab = _cloud_ablation()
+    assert ab.parse_variant("normals+cells") == ("normals", "cells")
+    assert ab.parse_variant("none") == ()
+    with pytest.raises(SystemExit, match="normal\\+cells"):
+        ab.parse_variant("normal+cells")
