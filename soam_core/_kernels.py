@@ -73,7 +73,8 @@ I_ADAPT_HALF = 12  # HALF_DISK / BOUNDARY winners habituate r ([JS] ADAPT_HALF_D
 I_GRIDD = 13  # the grid hashes the first I_GRIDD coordinates (0 = all d)
 I_HOLE_WINS = 14  # a unit on a hole's rim for more wins than this refines (0 = never)
 I_RIM_N = 15  # units flagged in ``rim`` (on a short boundary loop: a hole, not a border)
-N_IP = 16
+I_REC_WAIT = 16  # a threshold recovers only after this many wins in a row not singular
+N_IP = 17
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -609,7 +610,7 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
 # =============================================================================== step
 @njit(cache=True, nogil=True)
 def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
-                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt, hw, rim):
+                nbr, age, deg, head, nxt, prv, bucket, free, mark, loc, cnt, unrm, lt, hw, rim, sw):
     """Feed signals ``X[start:stop]`` to the network, one SOAM iteration each.
 
     Parameters
@@ -634,6 +635,9 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         1 for the units on a short loop of boundary edges (set between batches
         by the caller, when boundaries are stable): a small hole, not the
         input's border. They refine and are not stable.
+    sw : (C,) int64
+        Each unit's run of consecutive wins in which it was not singular: its
+        threshold recovers only once the run exceeds ``ip[I_REC_WAIT]``.
 
     Returns
     -------
@@ -672,6 +676,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     adapt_conn = ip[I_ADAPT_CONN]
     adapt_half = ip[I_ADAPT_HALF]
     hole_wins = ip[I_HOLE_WINS]
+    rec_wait = ip[I_REC_WAIT]
     hole_sp = fp[F_HOLE_SPACING]
     rim_n = ip[I_RIM_N] if bstable != 0 else 0
     use_nrm = fp[F_NCOS]
@@ -764,6 +769,7 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                           head, nxt, prv, bucket, free, cnt, gd)
             lt[v] = -1
             hw[v] = 0
+            sw[v] = 0
             rim[v] = 0
             for i in range(d):
                 unrm[v, i] = NX[k, i]
@@ -814,12 +820,26 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
             hw[b] += 1
         else:
             hw[b] = 0
+        # A unit that was singular in its last rec_wait wins does not recover
+        # its threshold yet: one singular now and then (a thin part, a crease
+        # the network is too coarse for) then ratchets the threshold down
+        # until the region is fine enough to stay regular, where recovering
+        # at every regular win would hold it at a balance too coarse for the
+        # feature (0 = recover at every regular win, the paper's rule).  As
+        # for holes, only while the threshold is above hole_sp times the local
+        # spacing of a finite sample: below it the sample cannot witness a
+        # finer network, and waiting would only refine it into more trouble.
+        if ns == SINGULAR:
+            sw[b] = 0
+        elif sw[b] <= rec_wait:
+            sw[b] += 1
         on_rim = rim_n > 0 and rim[b] != 0 and (ns == HALF_DISK or ns == BOUNDARY)
         if (ns == SINGULAR or on_rim or (adapt_conn != 0 and ns == CONNECTED)
                 or (hole_wins > 0 and hw[b] > hole_wins and thr[b] > hole_sp * S[k])
                 or (adapt_half != 0 and (ns == HALF_DISK or ns == BOUNDARY))):
             thr[b] += (alpha_r * (R - thr[b]) - 1.0) / tau_hab
-        elif (recovery == 0 and _is_regular(ns)) or (ns == DISK or ns == PATCH):
+        elif ((recovery == 0 and _is_regular(ns)) or (ns == DISK or ns == PATCH)) \
+                and (sw[b] > rec_wait or thr[b] <= hole_sp * S[k]):
             thr[b] += alpha_r * (R - thr[b]) / tau_dis
         if lfs_f > 0.0:
             cap = lfs_f * L[k]

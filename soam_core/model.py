@@ -218,6 +218,7 @@ class SOAM:
         st["loc"] = np.zeros(C, dtype=np.int64)
         st["lt"] = np.full(C, -1, dtype=np.int8)
         st["hw"] = np.zeros(C, dtype=np.int64)
+        st["sw"] = np.zeros(C, dtype=np.int64)
         st["rim"] = np.zeros(C, dtype=np.int8)
         cnt = np.zeros(K.N_CNT, dtype=np.int64)
         cnt[K.C_FIRSTCONV] = -1
@@ -232,7 +233,7 @@ class SOAM:
         C = st["pos"].shape[0]
         C2 = 2 * C
         for k in ("pos", "unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
-                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "hw", "rim"):
+                  "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "hw", "rim", "sw"):
             a = st[k]
             fill = -1 if k in ("nbr", "nxt", "prv", "bucket", "lt") else (1 if k == "firing" else 0)
             new = np.full((C2,) + a.shape[1:], fill, dtype=a.dtype)
@@ -337,6 +338,7 @@ class SOAM:
         ip[K.I_ADAPT_HALF] = int(p.adapt_half_disk)
         ip[K.I_GRIDD] = self._grid_d
         ip[K.I_HOLE_WINS] = p.hole_wins
+        ip[K.I_REC_WAIT] = p.recovery_wait
 
         return fp, ip
 
@@ -434,7 +436,8 @@ class SOAM:
                                       st["state"], st["last_win"], st["alive"], st["counts"],
                                       st["nbr"], st["age"], st["deg"], st["head"], st["nxt"],
                                       st["prv"], st["bucket"], st["free"], st["mark"], st["loc"],
-                                      st["cnt"], st["unrm"], st["lt"], st["hw"], st["rim"])
+                                      st["cnt"], st["unrm"], st["lt"], st["hw"], st["rim"],
+                                      st["sw"])
             rims = None
             if status == K.STATUS_NEED_CAPACITY:
                 self._grow_capacity()
@@ -488,6 +491,11 @@ class SOAM:
         """Become the network ``state`` (from :meth:`state_dict`) describes; it continues
         exactly as the saved one would have.  Raises ``ValueError`` naming what is wrong."""
         meta, arrays = state["meta"], state["arrays"]
+        # a network saved before recovery_wait existed has no run counts: it goes on
+        # with the rule it ran with (recover at every regular win)
+        before_wait = "sw" not in arrays and "pos" in arrays
+        if before_wait:
+            arrays = dict(arrays, sw=np.zeros(np.shape(arrays["pos"])[0], dtype=np.int64))
         keys = self._state_keys()
         missing = [k for k in keys if k not in arrays]
         if missing:
@@ -498,13 +506,15 @@ class SOAM:
             raise ValueError(f"network arrays of the wrong type: {', '.join(wrong)}")
         C = st["pos"].shape[0]
         per_unit = ("unrm", "firing", "thr", "state", "last_win", "alive", "nbr", "age", "deg",
-                    "nxt", "prv", "bucket", "free", "mark", "loc", "lt")
+                    "nxt", "prv", "bucket", "free", "mark", "loc", "lt", "sw")
         bad = [k for k in per_unit if k in st and st[k].shape[:1] != (C,)]
         if st["pos"].ndim != 2 or bad or st["cnt"].shape != (K.N_CNT,) or \
                 st["nbr"].shape != st["age"].shape:
             raise ValueError("network arrays of inconsistent shapes: "
                              + ", ".join(bad or ["pos/nbr/age/cnt"]))
         p = SOAMParams.from_dict(meta["params"])
+        if before_wait and "recovery_wait" not in meta["params"]:
+            p = p.replace(recovery_wait=0)
         self.params = p
         self._p = p
         fr = meta.get("frame")

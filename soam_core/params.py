@@ -143,6 +143,15 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
+    recovery_wait: int = _num(0, 0, 10**6, "T_rec",
+                              "A winner's insertion threshold recovers towards R only once it "
+                              "has gone more than this many wins in a row without being "
+                              "singular, so a unit that turns singular now and then (a thin "
+                              "part or a crease the network is too coarse for) keeps refining "
+                              "until it stays regular; for a finite sample only while the "
+                              "threshold is above c_h times the local sample spacing (0 = "
+                              "recover at every regular win, the paper and the default; 50 "
+                              "converges the heptoroid on surface points).", integer=True)
     hole_wins: int = _num(0, 0, 10**6, "T_hole",
                           "A unit that stays on the rim of a hole (CONNECTED, or HALF_DISK / "
                           "BOUNDARY unless boundaries are stable) for more than this many "
@@ -150,7 +159,9 @@ class SOAMParams:
                           "one, so the network refines where holes persist and only there "
                           "(0 = off, the paper: only singular units refine).", integer=True)
     hole_spacing: float = _num(4.0, 0.0, 100.0, "c_h",
-                               "Finite samples: a hole's rim refines (see T_hole) only while "
+                               "Finite samples: a hole's rim refines (see T_hole), and a unit "
+                               "singular within its last T_rec wins waits to recover (see "
+                               "T_rec), only while "
                                "its threshold is above c_h times the local sample spacing "
                                "(radius of the 6 nearest samples); below that the sample is "
                                "too sparse to witness a finer network (fresh samples: no "
@@ -331,13 +342,14 @@ PRESETS: dict[str, SOAMParams] = {
                         sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
                         normal_scale=0.0,
                         hole_loop=0, cloud_normals="none",
-                        vertex_jitter=0.0),
+                        vertex_jitter=0.0, recovery_wait=0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
                         r_min_local=0.0, normal_spread=0.0, hole_loop=0,
-                        cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0),
+                        cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0,
+                        recovery_wait=0),
 }
 
 

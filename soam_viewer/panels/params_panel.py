@@ -43,6 +43,7 @@ _SLIDER = {
     "normal_lift": (0.0, 20.0, False),
     "normal_spread": (0.0, 1.0, False),
     "r_min_local": (0.0, 10.0, False),
+    "recovery_wait": (0, 500, False),
     "hole_wins": (0, 300, False),
     "hole_spacing": (0.0, 10.0, False),
     "hole_loop": (0, 30, False),

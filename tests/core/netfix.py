@@ -39,6 +39,9 @@ class Net:
             st["firing"][:self.n] = firing
         if thr is not None:
             st["thr"][:self.n] = thr
+        # units built by hand have not been singular for long: their thresholds recover
+        # at regular wins (recovery_wait); a test of the wait sets ``sw`` itself
+        st["sw"][:self.n] = 10 ** 9
 
     @property
     def st(self):

@@ -4,7 +4,7 @@ point-cloud mode of a mesh, and the "still refining" diagnosis."""
 
 import numpy as np
 import pytest
-from soam_core import SOAM, SOAMParams, UnitState, load_input
+from soam_core import SOAM, SOAMParams, UnitState, load_input, run
 from soam_core import _kernels as K
 from soam_core.io import InputError
 from soam_core.params import PRESETS, preset
@@ -597,3 +597,73 @@ def test_cloud_ablation_names_a_bad_variant():
     assert ab.parse_variant("none") == ()
     with pytest.raises(SystemExit, match="normal\\+cells"):
         ab.parse_variant("normal+cells")
+
+
+# --- recovery_wait: a threshold recovers only after a run of wins not singular ---------
+
+def _recovery_path(p, r, wins):
+    alpha = 1.0 / (p.R - p.r_min)
+    for _ in range(wins):
+        r += alpha * (p.R - r) / p.tau_r_dis
+    return r
+
+
+@pytest.mark.parametrize("wait", [0, 50])
+def test_a_threshold_recovers_only_after_recovery_wait_regular_wins(wait):
+    # the lone triangle of stable BOUNDARY units, just refined (r = 10) and just singular
+    p = SOAMParams(hole_wins=0, inactivity_limit=0, hole_loop=0, boundary_stable=True,
+                   recovery_wait=wait)
+    m, pts = _triangle_model(p)
+    m._st["thr"][:3] = 10.0
+    m._st["sw"][:3] = 0
+    m.partial_fit(np.tile(pts, (30, 1)))  # 30 wins each, none singular
+    snap = m.snapshot()
+    assert set(snap.states.tolist()) == {UnitState.BOUNDARY}
+    if wait == 0:  # the paper: every regular win recovers (all but the first, CONNECTED
+        # while each unit's link forms)
+        assert snap.thresholds == pytest.approx([_recovery_path(p, 10.0, 29)] * 3)
+    else:  # within the wait: not at all
+        assert snap.thresholds == pytest.approx([10.0] * 3)
+        m.partial_fit(np.tile(pts, (40, 1)))  # wins 31-70: recovers from win 51 on
+        assert m.snapshot().thresholds == pytest.approx([_recovery_path(p, 10.0, 20)] * 3)
+
+
+def test_the_presets_recover_at_every_regular_win():
+    # an option: as a default (50) it converged the heptoroid on surface points in every
+    # seed and homer's seed 0, and lost scorpion in three runs (README)
+    assert all(preset(n).recovery_wait == 0 for n in ("default", "paper", "jsoam"))
+
+
+def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(data_dir):
+    """homer's seed 0 from its vertices: with thresholds that recover at every regular win
+    a few units at its fingers and ears turn singular now and then and never refine enough
+    (χ = -1 after 10 M signals); with the wait they refine until they stay regular."""
+    src = load_input(str(data_dir / "homer.ply"))
+    r = run(src, preset("default").replace(recovery_wait=50), seed=0, max_signals=3_000_000)
+    rep = r.report()
+    assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    ref = src.reference
+    assert (rep["euler"], rep["orientable"]) == (ref.euler, ref.orientable)
+    r0 = run(src, preset("default"), seed=0, max_signals=3_000_000)
+    assert not r0.report()["converged"]
+
+
+def test_a_network_saved_before_recovery_wait_goes_on_with_the_rule_it_ran_with():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(20000, 3))
+    X /= np.linalg.norm(X, axis=1, keepdims=True)
+    m = SOAM(SOAMParams(recovery_wait=50), random_state=0)
+    m.partial_fit(X[:10000])
+    old = m.state_dict()
+    del old["arrays"]["sw"]  # as a network saved before the run counts existed
+    del old["meta"]["params"]["recovery_wait"]
+    m0 = SOAM(None).load_state_dict(old)
+    assert m0.params_.recovery_wait == 0
+    before = m0.n_signals_
+    m0.partial_fit(X[10000:])  # and it runs on
+    assert m0.n_signals_ == before + 10000
+    # a current one keeps its counts and its wait
+    m1 = SOAM(None).load_state_dict(m.state_dict())
+    assert m1.params_.recovery_wait == 50
+    np.testing.assert_array_equal(m1._st["sw"], m._st["sw"])

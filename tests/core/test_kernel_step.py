@@ -322,6 +322,29 @@ def test_regular_winner_threshold_recovers_towards_R_and_stable_neighbours_stay(
     assert net.pos(0)[0] != before[0][0]
 
 
+def test_a_winner_singular_within_recovery_wait_wins_does_not_recover_yet():
+    net = _oct(S.PATCH, S.PATCH, thr=5.0, params=SOAMParams(inactivity_limit=0, T_age=1000,
+                                                            eta_stable=0.01, recovery_wait=3))
+    net.st["sw"][0] = 0  # it was singular at its last win
+    x = net.pos(0) + [0.5, 0, 0]
+    for _ in range(3):  # wins 1-3 after it: regular, no recovery
+        net.signal(x)
+        assert S(net.state(0)) == S.PATCH and net.thr(0) == 5.0
+    net.signal(x)  # the fourth: recovers as any regular win does
+    assert 25 - net.thr(0) == pytest.approx(20 * DIS, abs=1e-9)
+
+
+def test_the_recovery_wait_holds_only_above_hole_spacing_times_the_sample_spacing():
+    """c_h = 4: a finite sample of spacing 2 cannot witness a network finer than about
+    8, so a unit at r = 5 recovers at once, singular a win ago or not."""
+    net = _oct(S.PATCH, S.PATCH, thr=5.0, params=SOAMParams(inactivity_limit=0, T_age=1000,
+                                                            eta_stable=0.01, recovery_wait=3,
+                                                            r_min_local=0.0))
+    net.st["sw"][0] = 0
+    net.signal(net.pos(0) + [0.5, 0, 0], spacing=2.0)
+    assert 25 - net.thr(0) == pytest.approx(20 * DIS, abs=1e-9)
+
+
 def test_a_non_stable_winner_moves_its_neighbours_with_eta_n():
     net = _oct(S.DISK, S.DISK, thr=5.0)
     st = net.st["state"][:6].copy()
