@@ -25,8 +25,8 @@ variant the runs homeomorphic.
 from __future__ import annotations
 
 import argparse
-import json
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -34,6 +34,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from cloud_normals import mesh_names  # noqa: E402
+
 INGREDIENTS = ("normals", "weights", "cells")
 DEFAULT_VARIANTS = "none,normals,weights,cells,normals+weights,mesh"
 
@@ -113,13 +117,7 @@ def main(argv=None) -> int:
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     for v in variants:
         parse_variant(v)
-    cat = folder / "catalogue.json"
-    if args.only:
-        names = [s.strip() for s in args.only.split(",") if s.strip()]
-    elif cat.exists():
-        names = [e["name"] for e in json.loads(cat.read_text(encoding="utf-8"))]
-    else:
-        names = sorted(p.stem for p in folder.glob("*.ply"))
+    names = mesh_names(folder, args.only)
     missing = [n for n in names if not (folder / f"{n}.ply").exists()]
     if missing or not names:
         print(f"cloud_ablation: {folder}: no .ply for {', '.join(missing) or 'any mesh'}")

@@ -44,6 +44,17 @@ def measure(path: Path) -> dict:
             "seconds": dt}
 
 
+def mesh_names(folder: Path, only: str | None) -> list[str]:
+    """The meshes to measure: ``only`` (comma-separated), else the folder's catalogue
+    order, else every .ply in it."""
+    cat = folder / "catalogue.json"
+    if only:
+        return [s.strip() for s in only.split(",") if s.strip()]
+    if cat.exists():
+        return [e["name"] for e in json.loads(cat.read_text(encoding="utf-8"))]
+    return sorted(p.stem for p in folder.glob("*.ply"))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"),
@@ -51,13 +62,7 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default=None, help="comma-separated mesh names")
     args = ap.parse_args(argv)
     folder = Path(args.meshes)
-    cat = folder / "catalogue.json"
-    if args.only:
-        names = [s.strip() for s in args.only.split(",") if s.strip()]
-    elif cat.exists():
-        names = [e["name"] for e in json.loads(cat.read_text(encoding="utf-8"))]
-    else:
-        names = sorted(p.stem for p in folder.glob("*.ply"))
+    names = mesh_names(folder, args.only)
     if not names:
         print(f"{folder}: no meshes")
         return 1
