@@ -1,7 +1,7 @@
 """The development benchmark: every mesh of a catalogue, in three modes, with the defaults.
 
     python benchmarks/dev_meshes.py [--meshes ../shared/meshes] [--modes vertices,surface,cloud]
-                                    [--seeds 3] [--max-signals 10000000] [--workers N]
+                                    [--seeds 3|S1,S2,..] [--max-signals 10000000] [--workers N]
                                     [--only NAME,NAME] [--set NAME=VALUE ...] [--out DIR]
 
 It reads the folder's ``catalogue.json`` (name, genus, χ, vertices, vertex_area_spread per mesh)
@@ -32,7 +32,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from soam_core.bench import Job, make_jobs, parse_sets, run_local  # noqa: E402
+from soam_core.bench import (BenchUsageError, Job, make_jobs, parse_seeds,  # noqa: E402
+                             parse_sets, run_local)
 from soam_core.export import atomic_write_text  # noqa: E402
 from soam_core.params import preset  # noqa: E402
 
@@ -74,15 +75,15 @@ def is_false_certificate(row: dict) -> bool:
                                            or row.get("orientable") != row.get("ref_orientable"))
 
 
-def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: int, meta: dict) -> str:
+def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int], meta: dict) -> str:
     by = {}
     for r in rows:
         by.setdefault((r["mesh"], r["mode"]), []).append(r)
     head = "| mesh | genus | χ | vertices | spread | " + " | ".join(
         f"{m}: homeo. | {m}: median signals" for m in modes) + " |"
     sep = "|---|---:|---:|---:|---:|" + "---:|---:|" * len(modes)
-    lines = [f"Settings: {meta['settings']}; {seeds} seed(s); budget {meta['max_signals']:,} "
-             f"signals; {meta['done']} of {meta['total']} runs done; wall {meta['wall']:.0f} s.",
+    lines = [f"Settings: {meta['settings']}; seeds {', '.join(map(str, seeds))}; "
+             f"budget {meta['max_signals']:,} signals; {meta['done']} of {meta['total']} runs done; wall {meta['wall']:.0f} s.",
              "", head, sep]
     for c in cat:
         cells = [c["name"], str(c.get("genus", "")), str(c.get("euler", "")),
@@ -113,7 +114,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"))
     ap.add_argument("--modes", default=",".join(MODES))
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", default="3", metavar="N|S1,S2,...",
+                    help="number of seeds (0 .. N-1) or an explicit list (default: 3)")
     ap.add_argument("--max-signals", type=lambda s: int(float(s)), default=10_000_000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="", help="comma-separated mesh names")
@@ -125,13 +127,17 @@ def main(argv=None) -> int:
     bad = [m for m in modes if m not in MODES]
     if bad:
         ap.error(f"unknown mode {bad[0]!r}: use {', '.join(MODES)}")
+    try:
+        seeds = parse_seeds(a.seeds)
+    except BenchUsageError as e:
+        ap.error(str(e))
     cat = load_catalogue(folder, [s for s in a.only.split(",") if s] or None)
     psets = parse_sets(a.set, preset("default"))
     if len(psets) != 1:
         ap.error("--set takes one value per parameter here")
     jobs: list[Job] = []
     for m in modes:
-        js = make_jobs([str(folder / f"{c['name']}.ply") for c in cat], list(range(a.seeds)),
+        js = make_jobs([str(folder / f"{c['name']}.ply") for c in cat], seeds,
                        psets, preset_name="default", max_signals=a.max_signals, sampling=m)
         jobs.extend(js)
     # interleave the modes and put big meshes first, so the wall time is balanced
@@ -147,7 +153,7 @@ def main(argv=None) -> int:
 
     def write():
         meta.update(done=len(rows), wall=time.time() - t0)
-        text = table(rows, cat, modes, a.seeds, meta)
+        text = table(rows, cat, modes, seeds, meta)
         atomic_write_text(out / "table.md", text)
         atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str))
         with open(out / "results.csv.tmp", "w", newline="") as f:

@@ -203,13 +203,16 @@ def parse_seeds(text: str) -> list[int]:
             seeds = [int(s) for s in text.split(",") if s.strip()]
             if not seeds or any(s < 0 for s in seeds):
                 raise ValueError
-            if len(set(seeds)) != len(seeds):
-                raise BenchUsageError(f"--seeds {text}: a seed is repeated")
-            return seeds
-        n = int(text)
+        else:
+            n = int(text)
     except ValueError:
         raise BenchUsageError(f"--seeds {text}: give a count (3) or a list of seeds "
                               "(0,4,7) of non-negative integers") from None
+    if "," in text:
+        # outside the try: BenchUsageError is a ValueError and would be swallowed there
+        if len(set(seeds)) != len(seeds):
+            raise BenchUsageError(f"--seeds {text}: a seed is repeated")
+        return seeds
     if n < 1:
         raise BenchUsageError(f"--seeds {text}: need at least one seed")
     return list(range(n))

@@ -96,6 +96,8 @@ def test_parse_seeds():
     for bad in ("0", "-1", "x", "1,1"):
         with pytest.raises(BenchUsageError):
             bench.parse_seeds(bad)
+    with pytest.raises(BenchUsageError, match="repeated"):
+        bench.parse_seeds("3,4,3")
 
 
 def test_expand_inputs_takes_folders_sorted_and_shapes(tmp_path):
