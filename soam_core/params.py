@@ -143,15 +143,16 @@ class SOAMParams:
     adapt_half_disk: bool = _choice(False, (False, True),
                                     "HALF_DISK and BOUNDARY winners habituate their insertion "
                                     "threshold (lab code option; for closed surfaces only).")
-    recovery_wait: int = _num(0, 0, 10**6, "T_rec",
+    recovery_wait: int = _num(25, 0, 10**6, "T_rec",
                               "A winner's insertion threshold recovers towards R only once it "
                               "has gone more than this many wins in a row without being "
                               "singular, so a unit that turns singular now and then (a thin "
                               "part or a crease the network is too coarse for) keeps refining "
                               "until it stays regular; for a finite sample only while the "
                               "threshold is above c_h times the local sample spacing (0 = "
-                              "recover at every regular win, the paper and the default; 50 "
-                              "converges the heptoroid on surface points).", integer=True)
+                              "recover at every regular win, the paper's rule and the "
+                              "paper and jsoam presets'; 25 converges the heptoroid on "
+                              "surface points).", integer=True)
     hole_wins: int = _num(0, 0, 10**6, "T_hole",
                           "A unit that stays on the rim of a hole (CONNECTED, or HALF_DISK / "
                           "BOUNDARY unless boundaries are stable) for more than this many "

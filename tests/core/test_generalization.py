@@ -628,24 +628,26 @@ def test_a_threshold_recovers_only_after_recovery_wait_regular_wins(wait):
         assert m.snapshot().thresholds == pytest.approx([_recovery_path(p, 10.0, 20)] * 3)
 
 
-def test_the_presets_recover_at_every_regular_win():
-    # an option: as a default (50) it converged the heptoroid on surface points in every
-    # seed and homer's seed 0, and lost scorpion in three runs (README)
-    assert all(preset(n).recovery_wait == 0 for n in ("default", "paper", "jsoam"))
+def test_the_default_waits_25_wins_and_the_paper_presets_recover_at_every_regular_win():
+    # 25 converged the heptoroid on surface points in all of seeds 0-5 (none without it);
+    # over the whole set, 6 seeds, surface +5 runs, clouds +1, vertices -2 (README)
+    assert preset("default").recovery_wait == 25
+    assert all(preset(n).recovery_wait == 0 for n in ("paper", "jsoam"))
 
 
 def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(data_dir):
     """homer's seed 0 from its vertices: with thresholds that recover at every regular win
     a few units at its fingers and ears turn singular now and then and never refine enough
-    (χ = -1 after 10 M signals); with the wait they refine until they stay regular."""
+    (χ = -1 after 10 M signals); with the default wait they refine until they stay regular
+    (626,435 signals)."""
     src = load_input(str(data_dir / "homer.ply"))
-    r = run(src, preset("default").replace(recovery_wait=50), seed=0, max_signals=3_000_000)
+    r = run(src, preset("default"), seed=0, max_signals=3_000_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
     assert (r.snapshot.states == UnitState.PATCH).all()
     ref = src.reference
     assert (rep["euler"], rep["orientable"]) == (ref.euler, ref.orientable)
-    r0 = run(src, preset("default"), seed=0, max_signals=3_000_000)
+    r0 = run(src, preset("default").replace(recovery_wait=0), seed=0, max_signals=3_000_000)
     assert not r0.report()["converged"]
 
 

@@ -97,7 +97,9 @@ def test_stable_units_follow_a_moving_surface():
     a shift of R/2 its units lag; tracking's η_stable brings them onto the surface."""
     from soam_core.tracking import follow_rate, frame_params
 
-    p = preset("default")
+    # the paper's threshold recovery: with the default wait the still sphere re-converges
+    # before the second frame's end, and the two runs are then not read at the same signal
+    p = preset("default").replace(recovery_wait=0)
     assert p.eta_stable == 0
     q = frame_params(p, 300, follow=0.05)
     assert (q.eta_stable, q.inactivity_limit) == (0.05, 12_000)
