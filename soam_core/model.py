@@ -339,6 +339,7 @@ class SOAM:
         ip[K.I_GRIDD] = self._grid_d
         ip[K.I_HOLE_WINS] = p.hole_wins
         ip[K.I_REC_WAIT] = p.recovery_wait
+        ip[K.I_STILL_DISK] = 1 if p.eta_stable_on == "disk" else 0
 
         return fp, ip
 
@@ -515,6 +516,8 @@ class SOAM:
         p = SOAMParams.from_dict(meta["params"])
         if before_wait and "recovery_wait" not in meta["params"]:
             p = p.replace(recovery_wait=0)
+        if "eta_stable_on" not in meta["params"]:  # saved before the option: the paper's
+            p = p.replace(eta_stable_on="stable")  # rule, the one it ran with
         self.params = p
         self._p = p
         fr = meta.get("frame")

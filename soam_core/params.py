@@ -19,6 +19,7 @@ __all__ = ["SOAMParams", "PRESETS", "preset", "ParameterError", "AGING_EXEMPTION
 
 AGING_EXEMPTIONS = ("regular", "stable", "none")
 THRESHOLD_RECOVERY = ("regular", "disk")
+ETA_STABLE_ON = ("stable", "disk")
 SAMPLE_WEIGHTS = ("area", "uniform")
 CLOUD_NORMALS = ("estimate", "none")
 
@@ -131,6 +132,14 @@ class SOAMParams:
                         "Neighbour learning rate (multiplied by f_n).")
     eta_stable: float = _num(0.0, 0.0, 1.0, "η_stable",
                              "Winner learning rate when the winner is stable (× f_b).")
+    eta_stable_on: str = _choice("disk", ETA_STABLE_ON,
+                                 "Which winners move at η_stable (and leave their neighbours "
+                                 "where they are): 'stable', the paper's stable units only; "
+                                 "'disk', also a winner whose own link is already a disk "
+                                 "while a neighbour is not yet regular (DISK), so that an "
+                                 "edge flip or a hole beside a settled neighbourhood does not "
+                                 "move it and spread (the default: converged runs take about "
+                                 "half the signals).")
     T_age: int = _num(30, 1, 100000, "T_age", "Maximum connection age.", integer=True)
     aging_exemption: str = _choice("regular", AGING_EXEMPTIONS,
                                    "Which winners skip the aging of their connections.")
@@ -343,14 +352,14 @@ PRESETS: dict[str, SOAMParams] = {
                         sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
                         normal_scale=0.0,
                         hole_loop=0, cloud_normals="none",
-                        vertex_jitter=0.0, recovery_wait=0),
+                        vertex_jitter=0.0, recovery_wait=0, eta_stable_on="stable"),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
                         r_min_local=0.0, normal_spread=0.0, hole_loop=0,
                         cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0,
-                        recovery_wait=0),
+                        recovery_wait=0, eta_stable_on="stable"),
 }
 
 

@@ -633,25 +633,30 @@ def test_the_default_waits_25_wins_and_the_paper_presets_recover_at_every_regula
     # over the whole set, 6 seeds, surface +5 runs, clouds +1, vertices -2 (README)
     assert preset("default").recovery_wait == 25
     assert all(preset(n).recovery_wait == 0 for n in ("paper", "jsoam"))
+    # DISK winners keep their place by default; the paper's presets move them
+    assert preset("default").eta_stable_on == "disk"
+    assert all(preset(n).eta_stable_on == "stable" for n in ("paper", "jsoam"))
 
 
 def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(data_dir):
     """homer's seed 0 from its vertices: with thresholds that recover at every regular win
     a few units at its fingers and ears turn singular now and then and never refine enough
     (χ = -1 after 10 M signals); with the default wait they refine until they stay regular
-    (626,435 signals)."""
+    (626,435 signals).  Both with the paper's η_stable rule: with DISK winners still too
+    (the default) the seed converges either way, which is not what this test is about."""
     src = load_input(str(data_dir / "homer.ply"))
-    r = run(src, preset("default"), seed=0, max_signals=3_000_000)
+    base = preset("default").replace(eta_stable_on="stable")
+    r = run(src, base, seed=0, max_signals=3_000_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
     assert (r.snapshot.states == UnitState.PATCH).all()
     ref = src.reference
     assert (rep["euler"], rep["orientable"]) == (ref.euler, ref.orientable)
-    r0 = run(src, preset("default").replace(recovery_wait=0), seed=0, max_signals=3_000_000)
+    r0 = run(src, base.replace(recovery_wait=0), seed=0, max_signals=3_000_000)
     assert not r0.report()["converged"]
 
 
-def test_a_network_saved_before_recovery_wait_goes_on_with_the_rule_it_ran_with():
+def test_a_network_saved_before_recovery_wait_goes_on_with_the_rules_it_ran_with():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(20000, 3))
     X /= np.linalg.norm(X, axis=1, keepdims=True)
@@ -660,12 +665,15 @@ def test_a_network_saved_before_recovery_wait_goes_on_with_the_rule_it_ran_with(
     old = m.state_dict()
     del old["arrays"]["sw"]  # as a network saved before the run counts existed
     del old["meta"]["params"]["recovery_wait"]
+    del old["meta"]["params"]["eta_stable_on"]  # nor the DISK winners' rule
     m0 = SOAM(None).load_state_dict(old)
     assert m0.params_.recovery_wait == 0
+    assert m0.params_.eta_stable_on == "stable"
     before = m0.n_signals_
     m0.partial_fit(X[10000:])  # and it runs on
     assert m0.n_signals_ == before + 10000
     # a current one keeps its counts and its wait
     m1 = SOAM(None).load_state_dict(m.state_dict())
     assert m1.params_.recovery_wait == 50
+    assert m1.params_.eta_stable_on == "disk"
     np.testing.assert_array_equal(m1._st["sw"], m._st["sw"])

@@ -346,7 +346,9 @@ def test_the_recovery_wait_holds_only_above_hole_spacing_times_the_sample_spacin
 
 
 def test_a_non_stable_winner_moves_its_neighbours_with_eta_n():
-    net = _oct(S.DISK, S.DISK, thr=5.0)
+    # the paper's rule (eta_stable_on = "stable"): a DISK winner is not stable, so it moves
+    # with η_b and its neighbours with η_n
+    net = _oct(S.DISK, S.DISK, thr=5.0, params=P0.replace(eta_stable_on="stable"))
     st = net.st["state"][:6].copy()
     st[1] = S.CONNECTED  # the winner stays DISK
     net.set_states(st)
@@ -361,6 +363,35 @@ def test_a_non_stable_winner_moves_its_neighbours_with_eta_n():
         np.testing.assert_allclose(net.pos(u), before[u] + p.eta_n * net.firing(u)
                                    * (x - before[u]), rtol=1e-12)
     np.testing.assert_array_equal(net.pos(5), before[5])  # not a neighbour of 0
+
+
+@pytest.mark.parametrize("winner", [S.DISK, S.CONNECTED])
+def test_with_eta_stable_on_disk_a_disk_winner_keeps_its_place_as_a_stable_one(winner):
+    """The default: a winner whose own link is a disk (DISK: a neighbour not yet regular)
+    moves with η_stable · f_b and leaves its neighbours; any other non-stable winner moves
+    as in the paper."""
+    assert SOAMParams().eta_stable_on == "disk"
+    edges = octahedron_edges()
+    if winner == S.CONNECTED:  # the winner's link no longer a cycle: one of its edges gone
+        edges = [e for e in edges if set(e) != {0, 2}]
+    net = Net(octahedron_positions(), edges, params=P0, thr=5.0)
+    st = np.full(6, S.DISK, dtype=np.int8)
+    st[1] = S.CONNECTED  # a neighbour not regular: the winner cannot be PATCH
+    net.set_states(st)
+    x = net.pos(0) + [0.5, 0.0, 0.0]
+    before = [net.pos(u) for u in range(6)]
+    net.signal(x)
+    p = net.params
+    fb = net.firing(0)
+    if winner == S.DISK:
+        assert S(net.state(0)) == S.DISK
+        np.testing.assert_allclose(net.pos(0), before[0] + p.eta_stable * fb * (x - before[0]))
+        for u in range(1, 6):
+            np.testing.assert_array_equal(net.pos(u), before[u])
+    else:
+        assert S(net.state(0)) not in (S.DISK, S.PATCH)
+        np.testing.assert_allclose(net.pos(0), before[0] + p.eta_b * fb * (x - before[0]))
+        assert any(not np.array_equal(net.pos(u), before[u]) for u in (1, 3, 4))
 
 
 def _half_disk_net(params, thr0=5.0):

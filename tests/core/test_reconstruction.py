@@ -201,9 +201,10 @@ def test_a_narrow_groove_defeats_the_normal_test_but_not_the_normal_lift(tmp_pat
     r = run(src, preset("default").replace(normal_lift=0), seed=1, max_signals=3_000_000)
     rep = r.report()
     assert not rep["converged"]
-    # at 3 M signals it still grows around the groove's singular units: the
-    # diagnosis says so, and what to try if they stay
-    assert rep["diagnosis"]["symptom"] == "refining"
+    # at 3 M signals the groove's singular units persist (symptom b; with the paper's
+    # η_stable rule the network still grows around them: refining): the diagnosis
+    # names them, and says what to try
+    assert rep["diagnosis"]["symptom"] in ("b", "refining")
     assert rep["diagnosis"]["persistent_states"]["singular"] > 0
     assert "normal_lift" in rep["diagnosis"]["remedy"]
     # In position-and-normal space the two faces are far apart at any distance.

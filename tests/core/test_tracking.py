@@ -97,9 +97,10 @@ def test_stable_units_follow_a_moving_surface():
     a shift of R/2 its units lag; tracking's η_stable brings them onto the surface."""
     from soam_core.tracking import follow_rate, frame_params
 
-    # the paper's threshold recovery: with the default wait the still sphere re-converges
-    # before the second frame's end, and the two runs are then not read at the same signal
-    p = preset("default").replace(recovery_wait=0)
+    # the paper's threshold recovery and η_stable rule: with the default wait, or with
+    # DISK winners still too, the still sphere re-converges before the second frame's end
+    # (16,100 signals), and the two runs are then not read at the same signal
+    p = preset("default").replace(recovery_wait=0, eta_stable_on="stable")
     assert p.eta_stable == 0
     q = frame_params(p, 300, follow=0.05)
     assert (q.eta_stable, q.inactivity_limit) == (0.05, 12_000)
@@ -215,16 +216,16 @@ def test_bad_sequences_give_one_line_and_exit_2(tmp_path, capsys):
 def test_cli_track_writes_the_table_and_the_network(tmp_path, capsys):
     out = tmp_path / "run"
     rc = main(["track", "sphere", "--morph", "rigid", "--frames", "2", "--set", "R=35",
-               "--signals-per-frame", "20000", "--first-frame-signals", "40000", "--seed", "3",
+               "--signals-per-frame", "10000", "--first-frame-signals", "20000", "--seed", "3",
                "--out", str(out)])
     text = capsys.readouterr().out
-    assert rc == 1  # 40,000 signals are too few to converge on the first frame
+    assert rc == 1  # 20,000 signals are too few to converge on the first frame
     assert "re-converged in 0 of 2 frames" in text
     rows = (out / "frames.csv").read_text().splitlines()
     assert rows[0].startswith("frame,name,time,start,signals,reconverged")
     assert len(rows) == 3
     rep = json.loads((out / "frames.json").read_text())
-    assert [f["signals"] for f in rep["frames"]] == [40000, 20000]
+    assert [f["signals"] for f in rep["frames"]] == [20000, 10000]
     assert rep["frames"][1]["ref_euler"] == 2 and rep["all_reconverged"] is False
     assert (out / "network.ply").stat().st_size > 0
     assert not list(out.glob(".*.part"))
