@@ -307,14 +307,23 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         w(_img(images, f["image"], "Fig. 10: the heptoroid"))
         w("")
-        w(f"**Where we differ.** With the defaults (its vertices as signals, R = 25) the "
-          "heptoroid does not converge yet (0 of 3 seeds in `docs/dev_meshes_table.md`, in "
-          "either sampling): the defaults are being generalized (issue 10), and until then "
-          "this figure uses the settings above, with which it converges to the right genus. "
-          f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
-          f"settings (R = {st['R']:g} is the coarsest spacing; the floor `r_min_local` and "
-          "the normal-aware competition stop refinement early), not the topology, and the "
-          "paper does not say which settings gave its 10,103.")
+        if st["R"] == 25 and st["sampling"] == "surface":
+            w("**Where we differ.** The default preset on surface samples, which converges the "
+              "heptoroid in all six seeds of the development benchmark (1,194–1,245 units, "
+              "4.2–8.1 M signals; README, *Thresholds wait to recover*). From its vertices "
+              "(the default sampling) it does not converge yet (χ −53 to −39 after 10 M "
+              "signals; `docs/dev_meshes_table.md`). "
+              f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
+              "settings (R = 25 is the coarsest spacing; the floor `r_min_local` and the "
+              "competition in position-and-normal space stop refinement early; with R = 12, "
+              "before the wait, it converged with 3,043 units after 10.1 M signals), not the "
+              "topology, and the paper does not say which settings gave its 10,103.")
+        else:
+            w(f"**Where we differ.** Stated settings (R = {st['R']:g}, {st['sampling']} "
+              "samples); the default is R = 25 on surface samples, which converges the "
+              f"heptoroid in all six seeds of the development benchmark. {_n(r['units'])} "
+              "units where the paper has 10,103: the unit count follows the settings, not the "
+              "topology, and the paper does not say which settings gave its 10,103.")
     w("")
     # ------------------------------------------------------------------ Fig. 12
     w("## Fig. 12: edge flipping")

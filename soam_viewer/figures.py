@@ -760,7 +760,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fig9-batch", type=_count, default=5_000,
                    help="signals between two points of the Fig. 11 chart (default %(default)s)")
     g.add_argument("--fig10-budget", type=_count, default=20_000_000)
-    g.add_argument("--fig10-R", type=float, default=12.0)
+    g.add_argument("--fig10-R", type=float, default=25.0)
     g.add_argument("--fig10-sampling", default="surface", choices=("vertices", "surface"))
     g.add_argument("--fig12-preset", default="default", choices=tuple(sc.PRESETS))
     g.add_argument("--fig12-watch", type=_count, default=3_000_000,
