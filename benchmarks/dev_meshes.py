@@ -75,7 +75,8 @@ def is_false_certificate(row: dict) -> bool:
                                            or row.get("orientable") != row.get("ref_orientable"))
 
 
-def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int], meta: dict) -> str:
+def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
+          meta: dict) -> str:
     by = {}
     for r in rows:
         by.setdefault((r["mesh"], r["mode"]), []).append(r)
@@ -83,7 +84,8 @@ def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
         f"{m}: homeo. | {m}: median signals" for m in modes) + " |"
     sep = "|---|---:|---:|---:|---:|" + "---:|---:|" * len(modes)
     lines = [f"Settings: {meta['settings']}; seeds {', '.join(map(str, seeds))}; "
-             f"budget {meta['max_signals']:,} signals; {meta['done']} of {meta['total']} runs done; wall {meta['wall']:.0f} s.",
+             f"budget {meta['max_signals']:,} signals; {meta['done']} of {meta['total']} "
+             f"runs done; wall {meta['wall']:.0f} s.",
              "", head, sep]
     for c in cat:
         cells = [c["name"], str(c.get("genus", "")), str(c.get("euler", "")),

@@ -38,6 +38,10 @@ def load_baseline(path: Path):
     spec = importlib.util.spec_from_file_location("baseline_kernels",
                                                   path / "soam_core" / "_kernels.py")
     mod = importlib.util.module_from_spec(spec)
+    # registered before it runs, so that numba's cache of its functions names a module it
+    # can find again: without it a second run loads the cache and fails ("No module named
+    # '<dynamic>'")
+    sys.modules["baseline_kernels"] = mod
     spec.loader.exec_module(mod)
     return mod
 
