@@ -309,9 +309,9 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         if st["R"] == 25 and st["sampling"] == "surface":
             w("**Where we differ.** The default preset on surface samples, which converges the "
-              "heptoroid in all six seeds of the development benchmark (1,194–1,245 units, "
-              "4.2–8.1 M signals; README, *Thresholds wait to recover*). From its vertices "
-              "(the default sampling) it does not converge yet (χ −53 to −39 after 10 M "
+              "heptoroid in all six seeds of the development benchmark (1,101–1,163 units, "
+              "1.5–3.1 M signals; README, *Thresholds wait to recover*). From its vertices "
+              "(the default sampling) it does not converge yet (χ −58 to −41 after 10 M "
               "signals; `docs/dev_meshes_table.md`). "
               f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
               "settings (R = 25 is the coarsest spacing; the floor `r_min_local` and the "
