@@ -857,10 +857,12 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                 thr[b] = lo
 
         # 9. landmarks: the winner, and its neighbours unless it is stable
-        # With still_disk, a winner whose own link is already a disk (DISK: some neighbour
-        # not yet regular) keeps its place as a stable one does, so that an edge flip or a
-        # hole beside it does not move a settled neighbourhood and spread from there.
-        stable_b = (_is_stable(ns, bstable) or (still_disk != 0 and ns == DISK)) \
+        # With still_disk, a winner on a surface whose own link is already a disk (DISK:
+        # some neighbour not yet regular) keeps its place as a stable one does, so that an
+        # edge flip or a hole beside it does not move a settled neighbourhood and spread
+        # from there.  A curve has no triangles to flip: there the paper's rule (kept still,
+        # two of three helix runs of Fig. 1 stopped with a break the final check caught).
+        stable_b = (_is_stable(ns, bstable) or (still_disk != 0 and dim == 2 and ns == DISK)) \
             and not on_rim
         n_move = 0 if (stable_b or eta_n == 0.0) else deg[b]
         for a in range(-1, n_move):

@@ -135,11 +135,12 @@ class SOAMParams:
     eta_stable_on: str = _choice("disk", ETA_STABLE_ON,
                                  "Which winners move at η_stable (and leave their neighbours "
                                  "where they are): 'stable', the paper's stable units only; "
-                                 "'disk', also a winner whose own link is already a disk "
-                                 "while a neighbour is not yet regular (DISK), so that an "
-                                 "edge flip or a hole beside a settled neighbourhood does not "
-                                 "move it and spread (the default: converged runs take about "
-                                 "half the signals).")
+                                 "'disk', on surfaces also a winner whose own link is "
+                                 "already a disk while a neighbour is not yet regular (DISK), "
+                                 "so that an edge flip or a hole beside a settled "
+                                 "neighbourhood does not move it and spread (the default: "
+                                 "converged runs take about half the signals; curves keep "
+                                 "the paper's rule).")
     T_age: int = _num(30, 1, 100000, "T_age", "Maximum connection age.", integer=True)
     aging_exemption: str = _choice("regular", AGING_EXEMPTIONS,
                                    "Which winners skip the aging of their connections.")

@@ -394,6 +394,21 @@ def test_with_eta_stable_on_disk_a_disk_winner_keeps_its_place_as_a_stable_one(w
         assert any(not np.array_equal(net.pos(u), before[u]) for u in (1, 3, 4))
 
 
+def test_on_a_curve_a_disk_winner_moves_as_in_the_paper():
+    """A curve has no triangles to flip; keeping DISK winners still there left two of
+    three helix runs of Fig. 1 with a break, so curves keep the paper's rule."""
+    P = np.array([[0.0, 0, 0], [-5, 0, 0], [5, 0, 0], [-10, 0, 0], [10, 0, 0]])
+    net = Net(P, [(3, 1), (1, 0), (0, 2), (2, 4)], params=P0.replace(dim=1), thr=5.0)
+    net.set_states([S.DISK, S.CONNECTED, S.DISK, S.DISK, S.DISK])
+    x = net.pos(0) + [0.0, 0.5, 0.0]
+    before = [net.pos(u) for u in range(5)]
+    net.signal(x)
+    assert S(net.state(0)) == S.DISK
+    fb = net.firing(0)
+    np.testing.assert_allclose(net.pos(0), before[0] + net.params.eta_b * fb * (x - before[0]))
+    assert not np.array_equal(net.pos(2), before[2])  # and drags its neighbours
+
+
 def _half_disk_net(params, thr0=5.0):
     P, E = _star(4)
     net = Net(P, E + [(1, 2), (2, 3), (3, 4)], params=params, thr=thr0)  # a path: half-disk
