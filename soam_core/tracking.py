@@ -654,6 +654,25 @@ def follow_rate(units: np.ndarray, old: Source, new: Source, p: SOAMParams, rng,
     return gap, (follow if follow > p.eta_stable and gap > follow_gap * p.R else 0.0)
 
 
+def _unvisited(m, start: int) -> int:
+    """Units that have not won since signal ``start``."""
+    return int((m._st["last_win"][m._alive_index()] <= start).sum())
+
+
+def frame_converged(m, start: int = -1) -> bool:
+    """A frame's convergence, as ``soam track`` and the viewer take it: every unit stable by
+    its stored state (held as the parameters ask), every one has won since signal ``start``
+    (so none is stale from the frame before), and every link, evaluated afresh, a disk (or a
+    half-disk where boundaries are stable): a stored state can be out of date when a
+    neighbour's edge came or went since the unit last won."""
+    bs = m.boundary_stable_
+    stable_states = [UnitState.PATCH] + ([UnitState.BOUNDARY] if bs else [])
+    link_ok = [K.LINK_SPHERE] + ([K.LINK_HALF_SPHERE] if bs else [])
+    c = m.counts_
+    return (m.converged_ and int(sum(c[s] for s in stable_states)) == m.n_units_
+            and _unvisited(m, start) == 0 and bool(np.isin(m.link_types_(), link_ok).all()))
+
+
 def frame_params(p: SOAMParams, n_units: int, *, reaper: str = "units",
                  reap_per_unit: float = REAP_PER_UNIT, follow: float = FOLLOW) -> SOAMParams:
     """The parameters a tracking network runs with on a frame after the first.
@@ -728,8 +747,6 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
     p = params or SOAMParams()
     if reaper not in ("fixed", "units"):
         raise ValueError(f"reaper must be 'fixed' or 'units', got {reaper!r}")
-    stable_states = [UnitState.PATCH] + ([UnitState.BOUNDARY] if p.boundary_stable else [])
-    link_ok = [K.LINK_SPHERE] + ([K.LINK_HALF_SPHERE] if p.boundary_stable else [])
     if resume is None:
         source.set_frame(0)
         state = start_run(source, p, seed=seed, max_signals=0, batch=batch)
@@ -740,13 +757,8 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         state.params, rows = p, list(rows)
     t0 = time.perf_counter()
 
-    def unvisited(m, start):
-        return int((m._st["last_win"][m._alive_index()] <= start).sum())
-
-    def stable_now(m, start):
-        c = m.counts_
-        return (m.converged_ and int(sum(c[s] for s in stable_states)) == m.n_units_
-                and unvisited(m, start) == 0 and bool(np.isin(m.link_types_(), link_ok).all()))
+    unvisited = _unvisited
+    stable_now = frame_converged
 
     for k in range(first_k, len(source)):
         source.set_frame(k)

@@ -30,8 +30,8 @@ from soam_core.runner import RunResult, finish, make_model
 from soam_core.snapshot import Snapshot
 from soam_core.stream import run_stream
 from soam_core.topology import Topology, analyse
-from soam_core.tracking import (TrackSource, follow_rate, frame_params, load_sequence,
-                                make_morph, unit_positions)
+from soam_core.tracking import (TrackSource, follow_rate, frame_converged, frame_params,
+                                load_sequence, make_morph, unit_positions)
 
 __all__ = ["Frame", "RunWorker", "RunController", "MAX_SPEED", "SPEEDS"]
 
@@ -196,8 +196,8 @@ class RunWorker(QtCore.QThread):
             k, self._pending_frame = self._pending_frame, None
         if k is None and self._frames_playing and src.index < len(src) - 1 \
                 and n - self.frame_start >= self.signals_per_frame \
-                and (src.index > 0 or model.converged_):  # as soam track: the first
-            k = src.index + 1                                # frame until it converges
+                and (src.index > 0 or frame_converged(model)):  # as soam track: the
+            k = src.index + 1                          # first frame until it converges
         if k is None or k == src.index or not 0 <= k < len(src):
             return
         old = src.frame
@@ -351,6 +351,7 @@ class RunWorker(QtCore.QThread):
         rate_window: deque = deque()  # (time, signals) for signals/s
         next_topo = 0.0
         last_topo, topo_cost, was_stable = 0.0, 0.0, False  # tracking's extra topologies
+        stable_unseen = False  # stable again, its topology not yet taken
         done = False                  # finished (converged or budget); Play resumes
         resume_from = None            # signals at which a post-convergence resume began
         last_frame_t = 0.0
@@ -456,6 +457,10 @@ class RunWorker(QtCore.QThread):
                 finished = True
             topo = lt = None
             result = None
+            if snap.converged and not was_stable:
+                stable_unseen = True
+            elif not snap.converged:
+                stable_unseen = False
             if finished:
                 c0 = time.perf_counter()
                 result = finish(model, self.source, self._params, seed=self.seed,
@@ -472,7 +477,10 @@ class RunWorker(QtCore.QThread):
                     self._steps = 0
             elif details or stepping or now >= next_topo or (
                     # tracking: the banner compares χ as soon as the network is stable again
-                    self.tracking and snap.converged and not was_stable
+                    # (at the first batch the throttle allows, not only the batch it became
+                    # stable in: else a frame that converges just after a topology shows the
+                    # one before until the next, a second on)
+                    self.tracking and snap.converged and stable_unseen
                     and now >= last_topo + max(0.2, 5 * topo_cost)):
                 c0 = time.perf_counter()
                 topo, lt = self._details(snap, model)
@@ -481,6 +489,7 @@ class RunWorker(QtCore.QThread):
                 last_topo = time.perf_counter()
                 next_topo = last_topo + max(1.0, topo_cost / self._topo_overhead)
                 self.topology_seconds += topo_cost
+                stable_unseen = False
             was_stable = snap.converged
             self._serial += 1
             self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result,
