@@ -239,7 +239,11 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
           f"It stayed singular: {_n(f['stayed_singular'])}; stayed stable: "
           f"{_n(f['stayed_patch'])}. Per singular win r − r_min shrank by the factor "
           f"{f['factor_per_singular_win']} (1 − α_r/τ_r,hab = {f['expected_factors'][0]}), "
-          f"down to r = {f['r_after_singular']}; per regular win R − r shrank by "
+          f"down to r = {f['r_after_singular']}; "
+          + (f"for the first {f['recovery_wait']} regular wins it waited (the flat step, "
+             f"`recovery_wait`: r = {f['r_after_wait']}), then " if f.get("recovery_wait")
+             else "")
+          + f"per regular win R − r shrank by "
           f"{f['factor_per_regular_win']} (1 − α_r/τ_r,dis = {f['expected_factors'][1]}), "
           f"back up to r = {f['r_end']}.")
         w("")

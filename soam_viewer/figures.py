@@ -291,7 +291,8 @@ def fig8(ctx) -> dict:
         states.append(s)
     r = np.array(r)
     hab_factor = (r[2] - p.r_min) / (r[1] - p.r_min)
-    dis_factor = (p.R - r[n_hab + 2]) / (p.R - r[n_hab + 1])
+    k0 = n_hab + p.recovery_wait + 1  # after the wait: the first regular win that recovers
+    dis_factor = (p.R - r[k0 + 1]) / (p.R - r[k0])
     fig = _chart(7.0, 3.8)
     ax = fig.add_subplot(1, 1, 1)
     from soam_core.states import STATE_RGB as PAPER_RGB
@@ -315,6 +316,8 @@ def fig8(ctx) -> dict:
     _save_chart(fig, ctx.out / "fig8.png")
     return {"image": "fig8.png", "R": p.R, "r_min": p.r_min, "tau_r_hab": p.tau_r_hab,
             "tau_r_dis": p.tau_r_dis, "wins_singular": n_hab, "wins_regular": n_dis,
+            "recovery_wait": p.recovery_wait,
+            "r_after_wait": round(float(r[min(k0 - 1, len(r) - 1)]), 4),
             "stayed_singular": bool(all(s == S.SINGULAR for s in states[:n_hab])),
             "stayed_patch": bool(all(s == S.PATCH for s in states[n_hab:])),
             "r_after_singular": round(float(r[n_hab]), 4), "r_end": round(float(r[-1]), 4),
