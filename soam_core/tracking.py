@@ -757,9 +757,6 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         state.params, rows = p, list(rows)
     t0 = time.perf_counter()
 
-    unvisited = _unvisited
-    stable_now = frame_converged
-
     for k in range(first_k, len(source)):
         source.set_frame(k)
         start = state.signals
@@ -788,7 +785,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
                 break
             m = state.model
             fresh = state.signals == 0
-            uv = 0 if fresh else unvisited(m, start)
+            uv = 0 if fresh else _unvisited(m, start)
             if state.signals > start and info["unvisited"] is None:
                 info["unvisited"] = uv  # after the frame's first batch
             if uv == 0 and info["cleared"] is None:
@@ -799,7 +796,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
             state.seconds = before + time.perf_counter() - tb
             retry = False
             if look and m.converged_:
-                if stable_now(m, start):
+                if frame_converged(m, start):
                     info["first"] = state.signals - start
                     info["first_topo"] = (*_topo(m, p.dim), m.n_units_)
                 else:
@@ -816,7 +813,7 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
         if state.signals == start:  # interrupted before this frame's first batch
             break
         at = state.signals - start
-        if info["first"] == at or (info["first"] is not None and stable_now(m, start)):
+        if info["first"] == at or (info["first"] is not None and frame_converged(m, start)):
             (topo, pos), units, ok = _topo(m, p.dim), m.n_units_, True
         elif info["first"] is not None:
             (topo, pos, units), at, ok = info["first_topo"], info["first"], True

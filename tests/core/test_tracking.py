@@ -298,3 +298,22 @@ def test_track_resume_of_changed_frames_is_one_line(tmp_path, capsys):
     capsys.readouterr()
     assert main(["track", "--resume", str(run_ck)]) == 2
     assert "not a soam track checkpoint" in capsys.readouterr().err
+
+
+def test_a_frame_converges_only_on_links_checked_afresh():
+    """Stored states can be out of date (a neighbour's edge went since a unit last won):
+    soam track and the viewer take a frame as converged only when every link, evaluated
+    afresh, is a disk, and every unit has won on the frame."""
+    from soam_core import _kernels as K
+    from soam_core.runner import advance, start_run
+    from soam_core.tracking import frame_converged
+
+    m = advance(start_run(load_input("sphere"), preset("default"), seed=0,
+                          max_signals=2_000_000)).model
+    assert m.converged_ and frame_converged(m)
+    assert not frame_converged(m, start=m.n_signals_)  # no unit has won since
+    st = m._st
+    b = int(m._alive_index()[0])
+    s = int(st["nbr"][b, 0])
+    K._remove_edge(st["nbr"], st["age"], st["deg"], b, s, st["lt"])  # states stay PATCH
+    assert m.converged_ and not frame_converged(m)
