@@ -202,8 +202,11 @@ def test_a_dying_worker_fails_only_its_own_job():
 def test_ctrl_c_keeps_the_finished_jobs(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # each job runs its whole budget (a hold longer than it: no stop on convergence), so
+    # the bench is still busy when the interrupt comes, however fast the runs converge
     proc = subprocess.Popen([PY, "-m", "soam_core.bench", "torus", "--seeds", "12",
-                             "--max-signals", "150000", "--workers", "1", "--out", str(out)],
+                             "--max-signals", "600000", "--set", "convergence_hold=1000000000",
+                             "--workers", "1", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     try:
         deadline = time.monotonic() + 60
