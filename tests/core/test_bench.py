@@ -207,7 +207,11 @@ def test_ctrl_c_keeps_the_finished_jobs(tmp_path):
     proc = subprocess.Popen([PY, "-m", "soam_core.bench", "torus", "--seeds", "12",
                              "--max-signals", "600000", "--set", "convergence_hold=1000000000",
                              "--workers", "1", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            # a test run started in the background by a non-interactive
+                            # shell has SIGINT ignored, and a child inherits that: give the
+                            # bench the default disposition, as a terminal's Ctrl-C finds it
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
