@@ -350,8 +350,8 @@ class RunWorker(QtCore.QThread):
         t_run = 0.0                   # seconds spent playing/stepping
         rate_window: deque = deque()  # (time, signals) for signals/s
         next_topo = 0.0
-        last_topo, topo_cost, was_stable = 0.0, 0.0, False  # tracking's extra topologies
-        stable_unseen = False  # stable again, its topology not yet taken
+        last_topo, topo_cost = 0.0, 0.0  # tracking's extra topologies
+        stable_seen = False  # the topology of the network as stable now is taken
         done = False                  # finished (converged or budget); Play resumes
         resume_from = None            # signals at which a post-convergence resume began
         last_frame_t = 0.0
@@ -457,10 +457,8 @@ class RunWorker(QtCore.QThread):
                 finished = True
             topo = lt = None
             result = None
-            if snap.converged and not was_stable:
-                stable_unseen = True
-            elif not snap.converged:
-                stable_unseen = False
+            if not snap.converged:
+                stable_seen = False
             if finished:
                 c0 = time.perf_counter()
                 result = finish(model, self.source, self._params, seed=self.seed,
@@ -480,7 +478,7 @@ class RunWorker(QtCore.QThread):
                     # (at the first batch the throttle allows, not only the batch it became
                     # stable in: else a frame that converges just after a topology shows the
                     # one before until the next, a second on)
-                    self.tracking and snap.converged and stable_unseen
+                    self.tracking and snap.converged and not stable_seen
                     and now >= last_topo + max(0.2, 5 * topo_cost)):
                 c0 = time.perf_counter()
                 topo, lt = self._details(snap, model)
@@ -489,8 +487,7 @@ class RunWorker(QtCore.QThread):
                 last_topo = time.perf_counter()
                 next_topo = last_topo + max(1.0, topo_cost / self._topo_overhead)
                 self.topology_seconds += topo_cost
-                stable_unseen = False
-            was_stable = snap.converged
+                stable_seen = snap.converged
             self._serial += 1
             self._publish(Frame(snap, self.run_id, self._serial, rate, topo, lt, result,
                                 **self._track_info()))
