@@ -130,8 +130,13 @@ class SOAMParams:
     eta_b: float = _num(0.5, 0.0, 1.0, "η_b", "Winner learning rate (multiplied by f_b).")
     eta_n: float = _num(0.005, 0.0, 1.0, "η_n",
                         "Neighbour learning rate (multiplied by f_n).")
-    eta_stable: float = _num(0.0, 0.0, 1.0, "η_stable",
-                             "Winner learning rate when the winner is stable (× f_b).")
+    eta_stable: float = _num(0.002, 0.0, 1.0, "η_stable",
+                             "Winner learning rate when the winner is stable or, with "
+                             "eta_stable_on = 'disk', DISK (× f_b).  The default keeps the "
+                             "paper's ratio to η_b (0.0002 / 0.05): a settled landmark still "
+                             "drifts slowly towards its signals, so a hole or an edge flip "
+                             "among settled neighbours is not frozen in place (0 = settled "
+                             "units never move).")
     eta_stable_on: str = _choice("disk", ETA_STABLE_ON,
                                  "Which winners move at η_stable (and leave their neighbours "
                                  "where they are): 'stable', the paper's stable units only; "

@@ -132,7 +132,9 @@ def mesh_checkpoint(tmp_path):
     mesh = tmp_path / "torus.ply"
     shutil.copy(DATA / "torus.ply", mesh)
     cp = tmp_path / "run.npz"
-    assert main(["run", str(mesh), "--max-signals", "20000", "--checkpoint", str(cp)]) == 1
+    # a hold longer than any budget here: the run is unfinished however fast it converges
+    assert main(["run", str(mesh), "--max-signals", "20000", "--checkpoint", str(cp),
+                 "--set", "convergence_hold=1000000000"]) == 1
     return mesh, cp
 
 

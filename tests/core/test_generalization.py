@@ -204,7 +204,7 @@ def test_presets_paper_and_jsoam_keep_the_papers_protocol():
         assert p.sample_weights == "uniform" and p.hole_wins == 0
         assert p.sample_jitter == 0 and p.normal_lift == 0
     d = preset("default")
-    assert d.sample_weights == "area" and d.r_min_local == 2.5 and d.eta_stable == 0.0
+    assert d.sample_weights == "area" and d.r_min_local == 2.5
     assert d.hole_wins == 0  # an option: it over-refined fresh-sample runs
     for name in ("paper", "jsoam"):
         p = PRESETS[name]
@@ -642,10 +642,11 @@ def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(da
     """homer's seed 0 from its vertices: with thresholds that recover at every regular win
     a few units at its fingers and ears turn singular now and then and never refine enough
     (χ = -1 after 10 M signals); with the default wait they refine until they stay regular
-    (626,435 signals).  Both with the paper's η_stable rule: with DISK winners still too
-    (the default) the seed converges either way, which is not what this test is about."""
+    (626,435 signals).  Both with the paper's η_stable rule and settled units that never
+    move (η_stable = 0): with DISK winners still too (the default) the seed converges either
+    way, which is not what this test is about."""
     src = load_input(str(data_dir / "homer.ply"))
-    base = preset("default").replace(eta_stable_on="stable")
+    base = preset("default").replace(eta_stable_on="stable", eta_stable=0.0)
     r = run(src, base, seed=0, max_signals=3_000_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
@@ -653,6 +654,30 @@ def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(da
     ref = src.reference
     assert (rep["euler"], rep["orientable"]) == (ref.euler, ref.orientable)
     r0 = run(src, base.replace(recovery_wait=0), seed=0, max_signals=3_000_000)
+    assert not r0.report()["converged"]
+
+
+def test_the_default_stable_rate_keeps_the_papers_ratio_to_eta_b():
+    d, paper = preset("default"), preset("paper")
+    assert d.eta_stable / d.eta_b == pytest.approx(paper.eta_stable / paper.eta_b)
+    assert preset("jsoam").eta_stable == 0.01  # the lab code's own, unchanged
+
+
+@pytest.mark.parametrize("name,sampling", [("sword", "surface"), ("boat", "cloud")])
+def test_settled_units_that_drift_close_a_hole_that_frozen_ones_keep(data_dir, name, sampling):
+    """With DISK winners still (the default) and η_stable = 0, the units around a hole
+    never move again once their own links are disks, and the hole stays: sword's surface
+    points (seed 0) end with χ = -2 after 10 M signals, boat's cloud with 70 units and
+    χ = 1.  With the default η_stable (the paper's ratio to η_b) they drift, and both
+    converge homeomorphic (about 229,000 and 30,000 signals)."""
+    src = load_input(str(data_dir / f"{name}.ply"), sampling=sampling)
+    ref = src.reference
+    r = run(src, preset("default"), seed=0, max_signals=1_500_000)
+    rep = r.report()
+    assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
+    assert (rep["euler"], rep["orientable"]) == (ref.euler, ref.orientable)
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    r0 = run(src, preset("default").replace(eta_stable=0.0), seed=0, max_signals=1_500_000)
     assert not r0.report()["converged"]
 
 

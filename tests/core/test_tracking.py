@@ -100,8 +100,7 @@ def test_stable_units_follow_a_moving_surface():
     # the paper's threshold recovery and η_stable rule: with the default wait, or with
     # DISK winners still too, the still sphere re-converges before the second frame's end
     # (16,100 signals), and the two runs are then not read at the same signal
-    p = preset("default").replace(recovery_wait=0, eta_stable_on="stable")
-    assert p.eta_stable == 0
+    p = preset("default").replace(recovery_wait=0, eta_stable_on="stable", eta_stable=0.0)
     q = frame_params(p, 300, follow=0.05)
     assert (q.eta_stable, q.inactivity_limit) == (0.05, 12_000)
     assert frame_params(p, 300, reaper="fixed", follow=0.0) == p
