@@ -12,7 +12,7 @@ in at most 30 % of a fresh run's signals.
 
     nice -n 10 python benchmarks/tracking.py [--seeds 2] [--spf 300000] [--frames 5]
         [--morphs rigid:torus,rigid:sphere,torus-fill,spheres-merge] [--reaper units|fixed]
-        [--follow 0.05]
+        [--follow 0.05] [--set NAME=VALUE ...]
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import statistics
 import time
 
 from soam_core import load_input, preset
+from soam_core.bench import BenchUsageError, parse_sets
 from soam_core.tracking import FOLLOW, TrackSource, make_morph, track
 
 
@@ -43,10 +44,19 @@ def main(argv=None) -> int:
     ap.add_argument("--follow", type=float, default=FOLLOW,
                     help="η_stable while tracking (0: stable units stay put, as before)")
     ap.add_argument("--no-fresh", action="store_true", help="skip the fresh runs")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter for both the tracking and the fresh runs (repeatable)")
     a = ap.parse_args(argv)
-    p = preset("default")
+    try:
+        psets = parse_sets(a.set, preset("default"))
+    except BenchUsageError as e:
+        ap.error(str(e))
+    if len(psets) != 1:
+        ap.error("--set takes one value per parameter here")
+    p = preset("default").replace(**dict(psets[0]))
     print(f"signals per frame {a.spf:,}, {a.frames} frames, reaper {a.reaper}, "
-          f"rigid step {a.step} (R = {p.R}), turn {a.turn}°, follow {a.follow}")
+          f"rigid step {a.step} (R = {p.R}), turn {a.turn}°, follow {a.follow}"
+          + "".join(f", {k}={v}" for k, v in psets[0]))
     print(f"{'morph':<18} {'seed':>4} {'frame':>5} {'ref χ/c':>7} {'tracked':>9} {'fresh':>9} "
           f"{'ratio':>6} {'settled':>9} {'homeo t/f':>9} {'cleared':>8} {'reaped':>6} {'lag':>5}")
     summary = {}
