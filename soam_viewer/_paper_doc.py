@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from soam_core.export import atomic_write_text
+from soam_core.params import preset
 
 __all__ = ["write_paper_doc", "paper_doc"]
 
@@ -313,9 +314,9 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         if st["R"] == 25 and st["sampling"] == "surface":
             w("**Where we differ.** The default preset on surface samples, which converges the "
-              "heptoroid in all six seeds of the development benchmark (1,101–1,163 units, "
-              "1.5–3.1 M signals; README, *Thresholds wait to recover*). From its vertices "
-              "(the default sampling) it does not converge yet (χ −58 to −41 after 10 M "
+              "heptoroid in all six seeds of the development benchmark (1,121–1,159 units, "
+              "1.7–2.2 M signals, session 12; README, *Thresholds wait to recover*). From its "
+              "vertices (the default sampling) it does not converge yet (χ −63 to −38 after 10 M "
               "signals; `docs/dev_meshes_table.md`). "
               f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
               "settings (R = 25 is the coarsest spacing; the floor `r_min_local` and the "
@@ -361,10 +362,13 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w(_img(images, f["image"], "Fig. 12: two triangles before and after an edge flip"))
         if f.get("first_convergence") is None:
             w("")
-            w("The flip came while the network as a whole was still growing (elsewhere); "
-              "with the default η_stable = 0, stable units do not move, and flips after the "
-              "first convergence are rare, as the paper says (\"unless the parameter "
-              "η_stable is zero\").")
+            eta = preset(f["preset"]).eta_stable
+            moving = ("stable units do not move" if eta == 0 else
+                      f"stable units move by {eta:g} · f_b of the way to each signal")
+            w("The flip came while the network as a whole was still growing (elsewhere). "
+              "The paper says such flips go on after the first convergence \"unless the "
+              f"parameter η_stable is zero\"; with the {f['preset']} preset's η_stable = "
+              f"{eta:g}, {moving}.")
     w("")
     # ------------------------------------------------------------------ Fig. 13
     w("## Fig. 13: the Klein bottle")
