@@ -42,7 +42,7 @@ def main(argv=None) -> int:
     ap.add_argument("--morphs", default="rigid:torus,rigid:sphere,torus-fill,spheres-merge")
     ap.add_argument("--reaper", choices=("units", "fixed"), default="units")
     ap.add_argument("--follow", type=float, default=FOLLOW,
-                    help="η_stable while tracking (0: stable units stay put, as before)")
+                    help="η_stable while tracking (0: the parameter's own, no following)")
     ap.add_argument("--no-fresh", action="store_true", help="skip the fresh runs")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="a parameter for both the tracking and the fresh runs (repeatable)")

@@ -725,7 +725,8 @@ def track(source: TrackSource, params: SOAMParams | None = None, *, seed: int = 
     so units stranded in
     empty space go after a few tens of wins' worth of signals.
 
-    ``follow``: with the default η_stable = 0 a stable unit never moves, so a
+    ``follow``: with η_stable = 0 a stable unit never moves (and with the default
+    0.002 it drifts by about 0.0005 of the way per win), so a
     stable network follows a moving surface only where edge flips break it,
     and a rigidly moved input re-converges at whatever moment that flicker
     happens to stop.  On a frame whose :func:`frame_gap` (how much farther the
