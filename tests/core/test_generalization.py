@@ -532,15 +532,20 @@ def test_a_piece_the_nearest_neighbours_do_not_reach_is_oriented_with_the_rest()
 
 # --- benchmarks/cloud_ablation.py: a cloud with its estimates swapped for its mesh's ----
 
-def _cloud_ablation():
+def _benchmark(name):
+    """The module ``benchmarks/<name>.py`` (the benchmarks are scripts, not a package)."""
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "cloud_ablation.py"
-    spec = importlib.util.spec_from_file_location("cloud_ablation", path)
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def _cloud_ablation():
+    return _benchmark("cloud_ablation")
 
 
 def _distance_to_faces(X, V, F):
@@ -597,6 +602,19 @@ def test_cloud_ablation_names_a_bad_variant():
     assert ab.parse_variant("none") == ()
     with pytest.raises(SystemExit, match="normal\\+cells"):
         ab.parse_variant("normal+cells")
+
+
+def test_param_cost_compares_the_values_on_the_same_grown_network(capsys):
+    pc = _benchmark("param_cost")
+    assert pc.main(["--set", "eta_stable=0,0.002", "--inputs", "sphere", "--grow", "3000",
+                    "--signals", "2000", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("eta_stable: 0.0, 0.002")
+    assert out[1].startswith("sphere") and "eta_stable=0.0:" in out[1]
+    assert "(1.000 x)" in out[1] and "eta_stable=0.002:" in out[1]
+    with pytest.raises(SystemExit):
+        pc.main(["--set", "eta_stable=0.002"])  # one value: nothing to compare
+    assert "at least two values" in capsys.readouterr().err
 
 
 # --- recovery_wait: a threshold recovers only after a run of wins not singular ---------
