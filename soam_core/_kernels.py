@@ -74,7 +74,7 @@ I_GRIDD = 13  # the grid hashes the first I_GRIDD coordinates (0 = all d)
 I_HOLE_WINS = 14  # a unit on a hole's rim for more wins than this refines (0 = never)
 I_RIM_N = 15  # units flagged in ``rim`` (on a short boundary loop: a hole, not a border)
 I_REC_WAIT = 16  # a threshold recovers only after this many wins in a row not singular
-I_STILL_DISK = 17  # 1: DISK winners move at eta_stable too (and leave their neighbours)
+I_STILL_DISK = 17  # 1: DISK winners move at eta_stable and leave their neighbours (0 on curves)
 N_IP = 18
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
@@ -857,12 +857,11 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                 thr[b] = lo
 
         # 9. landmarks: the winner, and its neighbours unless it is stable
-        # With still_disk, a winner on a surface whose own link is already a disk (DISK:
-        # some neighbour not yet regular) keeps its place as a stable one does, so that an
-        # edge flip or a hole beside it does not move a settled neighbourhood and spread
-        # from there.  A curve has no triangles to flip: there the paper's rule (kept still,
-        # two of three helix runs of Fig. 1 stopped with a break the final check caught).
-        stable_b = (_is_stable(ns, bstable) or (still_disk != 0 and dim == 2 and ns == DISK)) \
+        # With still_disk (surfaces only: the packed flag is 0 for a curve), a winner whose
+        # own link is already a disk (DISK: some neighbour not yet regular) keeps its place
+        # as a stable one does, so that an edge flip or a hole beside it does not move a
+        # settled neighbourhood and spread from there.
+        stable_b = (_is_stable(ns, bstable) or (still_disk != 0 and ns == DISK)) \
             and not on_rim
         n_move = 0 if (stable_b or eta_n == 0.0) else deg[b]
         for a in range(-1, n_move):

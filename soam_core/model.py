@@ -339,7 +339,9 @@ class SOAM:
         ip[K.I_GRIDD] = self._grid_d
         ip[K.I_HOLE_WINS] = p.hole_wins
         ip[K.I_REC_WAIT] = p.recovery_wait
-        ip[K.I_STILL_DISK] = 1 if p.eta_stable_on == "disk" else 0
+        # a curve has no triangles to flip: it keeps the paper's rule (with DISK winners
+        # still, two of three helix runs of Fig. 1 stopped with a break the final check caught)
+        ip[K.I_STILL_DISK] = 1 if p.eta_stable_on == "disk" and p.dim == 2 else 0
 
         return fp, ip
 
