@@ -32,8 +32,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from soam_core.bench import (BenchUsageError, Job, make_jobs, parse_seeds,  # noqa: E402
-                             parse_sets, run_local)
+from soam_core.bench import (BenchUsageError, Job, make_jobs, parse_one_set,  # noqa: E402
+                             parse_seeds, run_local)
 from soam_core.export import atomic_write_text  # noqa: E402
 from soam_core.params import preset  # noqa: E402
 
@@ -134,9 +134,10 @@ def main(argv=None) -> int:
     except BenchUsageError as e:
         ap.error(str(e))
     cat = load_catalogue(folder, [s for s in a.only.split(",") if s] or None)
-    psets = parse_sets(a.set, preset("default"))
-    if len(psets) != 1:
-        ap.error("--set takes one value per parameter here")
+    try:
+        psets = [parse_one_set(a.set, preset("default"))]
+    except BenchUsageError as e:
+        ap.error(str(e))
     jobs: list[Job] = []
     for m in modes:
         js = make_jobs([str(folder / f"{c['name']}.ply") for c in cat], seeds,

@@ -22,7 +22,7 @@ import statistics
 import time
 
 from soam_core import load_input, preset
-from soam_core.bench import BenchUsageError, parse_sets
+from soam_core.bench import BenchUsageError, parse_one_set
 from soam_core.tracking import FOLLOW, TrackSource, make_morph, track
 
 
@@ -48,15 +48,13 @@ def main(argv=None) -> int:
                     help="a parameter for both the tracking and the fresh runs (repeatable)")
     a = ap.parse_args(argv)
     try:
-        psets = parse_sets(a.set, preset("default"))
+        changes = parse_one_set(a.set, preset("default"))
     except BenchUsageError as e:
         ap.error(str(e))
-    if len(psets) != 1:
-        ap.error("--set takes one value per parameter here")
-    p = preset("default").replace(**dict(psets[0]))
+    p = preset("default").replace(**dict(changes))
     print(f"signals per frame {a.spf:,}, {a.frames} frames, reaper {a.reaper}, "
           f"rigid step {a.step} (R = {p.R}), turn {a.turn}°, follow {a.follow}"
-          + "".join(f", {k}={v}" for k, v in psets[0]))
+          + "".join(f", {k}={v}" for k, v in changes))
     print(f"{'morph':<18} {'seed':>4} {'frame':>5} {'ref χ/c':>7} {'tracked':>9} {'fresh':>9} "
           f"{'ratio':>6} {'settled':>9} {'homeo t/f':>9} {'cleared':>8} {'reaped':>6} {'lag':>5}")
     summary = {}

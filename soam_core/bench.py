@@ -53,6 +53,7 @@ from .params import PRESETS, ParameterError, SOAMParams, preset
 from .sources import SHAPES
 
 __all__ = ["add_arguments", "main", "Job", "run_job", "expand_inputs", "parse_sets",
+           "parse_one_set",
            "parse_seeds", "make_jobs", "run_local", "run_dask", "BenchUsageError",
            "CSV_COLUMNS", "DETERMINISTIC_COLUMNS"]
 
@@ -279,6 +280,15 @@ def parse_sets(items: Iterable[str] | None, base: SOAMParams) -> list[tuple]:
             label = ", ".join(f"{k}={v}" for k, v in c)
             raise BenchUsageError(f"--set {label}: {e}") from None
     return combos
+
+
+def parse_one_set(items: Iterable[str] | None, base: SOAMParams) -> tuple:
+    """:func:`parse_sets` for a single parameter set (one value per parameter), as the
+    benchmarks that compare one setting against the defaults take it."""
+    combos = parse_sets(items, base)
+    if len(combos) != 1:
+        raise BenchUsageError("--set takes one value per parameter here")
+    return combos[0]
 
 
 def expand_inputs(specs: Iterable[str]) -> list[str]:
