@@ -5,6 +5,9 @@ vertices with the mesh (``--sampling vertices``; README, development table).  Th
 estimates three things the mesh knows:
 
 * ``normals``: the points' normals (principal directions and signs by mirror agreement);
+  ``worst``, the estimates with the mesh's signs, and the mesh's normal only where the
+  estimate's direction is more than 25° off (a few per cent of the points, at narrow gaps
+  and thin parts): whether the gap lies in a few bad normals or in all of them;
 * ``weights``: the area each point stands for (the square of its local spacing, against a
   third of the mesh's one-ring area), lifted as the mesh's are;
 * ``cells``:   where a drawn point's signal goes (``vertex_jitter``): a random point of its
@@ -18,7 +21,7 @@ vertices``).  A variant that converges where ``none`` does not locates the gap. 
 variant the runs homeomorphic.
 
     python benchmarks/cloud_ablation.py [--meshes ../shared/meshes] [--only a,b]
-        [--variants none,normals,weights,cells,normals+weights,mesh] [--seeds 1]
+        [--variants none,normals,worst,weights,cells,normals+weights,mesh] [--seeds 1]
         [--max-signals 10000000] [--workers 2]
 """
 
@@ -38,8 +41,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from cloud_normals import mesh_names  # noqa: E402
 
-INGREDIENTS = ("normals", "weights", "cells")
-DEFAULT_VARIANTS = "none,normals,weights,cells,normals+weights,mesh"
+INGREDIENTS = ("normals", "worst", "weights", "cells")
+
+#: ``worst``: an estimated normal this far from the mesh's (direction only) is replaced
+WORST_DEGREES = 25.0
+DEFAULT_VARIANTS = "none,normals,worst,weights,cells,normals+weights,mesh"
 
 
 def parse_variant(text: str) -> tuple[str, ...]:
@@ -55,6 +61,17 @@ def parse_variant(text: str) -> tuple[str, ...]:
     return parts
 
 
+def worst_replaced(est: np.ndarray, ref: np.ndarray,
+                   degrees: float = WORST_DEGREES) -> np.ndarray:
+    """``est`` with the signs of ``ref`` and, where its direction is more than ``degrees``
+    from ``ref``'s (sign aside), ``ref`` itself."""
+    dot = (est * ref).sum(1)
+    out = est * np.where(dot < 0, -1.0, 1.0)[:, None]
+    off = np.abs(dot) < np.cos(np.radians(degrees))
+    out[off] = ref[off]
+    return np.ascontiguousarray(out)
+
+
 def hybrid_source(path: str, take: tuple[str, ...]):
     """The mesh at ``path`` as a bare cloud, with the ingredients in ``take`` its mesh's."""
     from soam_core import load_input
@@ -65,8 +82,13 @@ def hybrid_source(path: str, take: tuple[str, ...]):
     cloud = load_input(path, sampling="cloud")
     if not np.allclose(cloud.points, mesh.points):
         raise SystemExit(f"cloud_ablation: {path}: the cloud's points are not the mesh's")
+    if "normals" in take and "worst" in take:
+        raise SystemExit("cloud_ablation: normals and worst are two ways of taking the normals; "
+                         "name one")
     if "normals" in take:  # before the run smooths them (normal_scale), as the mesh's are
         cloud.normals = mesh.normals.copy()
+    if "worst" in take:
+        cloud.normals = worst_replaced(cloud.normals, mesh.normals)
     if "weights" in take:
         def point_areas(lift=None):
             mesh._prepare(*cloud._view)  # the mesh's normals and lift, as a mesh run has them

@@ -7,6 +7,9 @@ bare point cloud and their normals estimated as ``--sampling cloud`` does
 * flipped: the share of points whose estimated normal points the other way from the
   mesh's vertex normal, up to one global sign (only consistency matters to the lift);
 * off 30°: the share whose direction, sign aside, is more than 30° from the mesh's;
+* at gaps: of those off points, the share with a sample among their 16 nearest whose mesh
+  normal faces the other way (n_p . n_q < -0.3: the far side of a narrow gap or a thin
+  part, within reach of the fit), and after the slash the same share over all the points;
 * the time of the estimate (PCA, the spanning-tree walk, the spectral step).
 
 The mesh's vertex normals are a reference, not the truth: at a sharp CAD crease a vertex
@@ -39,9 +42,22 @@ def measure(path: Path) -> dict:
     dt = time.perf_counter() - t
     d = (cloud.normals * mesh.normals).sum(1)
     flipped = min(float(np.mean(d < 0)), float(np.mean(d > 0)))
-    off = float(np.mean(np.abs(d) < np.cos(np.radians(30.0))))
-    return {"mesh": path.stem, "points": cloud.n_points, "flipped": flipped, "off30": off,
-            "seconds": dt}
+    bad = np.abs(d) < np.cos(np.radians(30.0))
+    gap = facing_neighbour(mesh.points, mesh.normals)
+    return {"mesh": path.stem, "points": cloud.n_points, "flipped": flipped,
+            "off30": float(np.mean(bad)),
+            "off_at_gaps": float(np.mean(gap[bad])) if bad.any() else 0.0,
+            "at_gaps": float(np.mean(gap)), "seconds": dt}
+
+
+def facing_neighbour(P: np.ndarray, N: np.ndarray, k: int = 16, cos: float = -0.3) -> np.ndarray:
+    """Per point: whether one of its ``k`` nearest other points has a normal that faces
+    the other way (``n_p . n_q < cos``)."""
+    from scipy.spatial import cKDTree
+
+    k = min(k + 1, len(P))
+    nn = cKDTree(P).query(P, k=k)[1][:, 1:]
+    return ((N[nn] * N[:, None, :]).sum(-1) < cos).any(1)
 
 
 def mesh_names(folder: Path, only: str | None) -> list[str]:
@@ -67,7 +83,7 @@ def main(argv=None) -> int:
         print(f"{folder}: no meshes")
         return 1
     print(f"# estimated normals of bare clouds against their meshes' vertex normals ({folder})")
-    print(f"{'mesh':16} {'points':>7} {'flipped':>8} {'off 30°':>8} {'seconds':>8}")
+    print(f"{'mesh':16} {'points':>7} {'flipped':>8} {'off 30°':>8} {'at gaps':>11} {'seconds':>8}")
     rows = []
     for name in names:
         path = folder / f"{name}.ply"
@@ -76,13 +92,20 @@ def main(argv=None) -> int:
             continue
         r = measure(path)
         rows.append(r)
+        gaps = f"{100 * r['off_at_gaps']:.0f}/{100 * r['at_gaps']:.0f}%"
         print(f"{r['mesh']:16} {r['points']:7,} {100 * r['flipped']:7.2f}% {100 * r['off30']:7.2f}% "
-              f"{r['seconds']:8.2f}", flush=True)
+              f"{gaps:>11} {r['seconds']:8.2f}", flush=True)
     if rows:
         fl = [r["flipped"] for r in rows]
         print(f"# {len(rows)} clouds: median flipped {100 * statistics.median(fl):.2f} %, "
               f"mean {100 * statistics.mean(fl):.2f} %; over 1 %: {sum(f > 0.01 for f in fl)}, "
               f"over 5 %: {sum(f > 0.05 for f in fl)}")
+        off = [r["off_at_gaps"] for r in rows if r["off30"] > 0]
+        allg = [r["at_gaps"] for r in rows]
+        if off:
+            print(f"# points more than 30° off that sit at a gap (a facing sample among their "
+                  f"16 nearest): median {100 * statistics.median(off):.0f} %, against "
+                  f"{100 * statistics.median(allg):.0f} % of all points")
     return 0
 
 

@@ -604,6 +604,41 @@ def test_cloud_ablation_names_a_bad_variant():
         ab.parse_variant("normal+cells")
 
 
+def test_cloud_ablation_worst_replaces_only_the_normals_far_off(data_dir):
+    """``worst``: the estimates keep their directions where within 25° of the mesh's, take
+    the mesh's signs everywhere, and take the mesh's normal only where more than 25° off."""
+    ab = _cloud_ablation()
+    path = str(data_dir / "torus.ply")
+    mesh = load_input(path)
+    est = ab.hybrid_source(path, ()).normals
+    got = ab.hybrid_source(path, ("worst",)).normals
+    dot = (est * mesh.normals).sum(1)
+    off = np.abs(dot) < np.cos(np.radians(ab.WORST_DEGREES))
+    assert np.allclose(got[off], mesh.normals[off])
+    assert np.allclose(np.abs(got[~off]), np.abs(est[~off]))  # the same directions
+    assert ((got * mesh.normals).sum(1) > 0).all()  # and the mesh's signs
+    # on a made-up case: a right estimate kept (its sign mended), a wrong one replaced
+    ref = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    e = np.array([[0.0, np.sin(0.2), -np.cos(0.2)], [0.0, 1.0, 0.0]])
+    w = ab.worst_replaced(e, ref)
+    assert np.allclose(w[0], -e[0]) and np.allclose(w[1], ref[1])
+    with pytest.raises(SystemExit, match="name one"):
+        ab.hybrid_source(path, ("normals", "worst"))
+
+
+def test_cloud_normals_finds_the_facing_samples_of_a_thin_part():
+    cn = _benchmark("cloud_normals")
+    # a thin plate: two faces 0.2 apart, normals facing out; a lone far point
+    g = np.stack(np.meshgrid(np.arange(5.0), np.arange(5.0)), -1).reshape(-1, 2)
+    top = np.c_[g, np.full(len(g), 0.1)]
+    bot = np.c_[g, np.full(len(g), -0.1)]
+    P = np.vstack([top, bot])
+    N = np.vstack([np.tile([0, 0, 1.0], (len(g), 1)), np.tile([0, 0, -1.0], (len(g), 1))])
+    assert cn.facing_neighbour(P, N).all()
+    # one face alone: no sample faces the other way
+    assert not cn.facing_neighbour(top, N[:len(g)]).any()
+
+
 def test_param_cost_compares_the_values_on_the_same_grown_network(capsys):
     pc = _benchmark("param_cost")
     assert pc.main(["--set", "eta_stable=0,0.002", "--inputs", "sphere", "--grow", "3000",
