@@ -106,12 +106,14 @@ def parse_sets(items: Iterable[str] | None, base: SOAMParams) -> list[tuple]:
     return combos
 
 
-def parse_one_set(items: Iterable[str] | None, base: SOAMParams) -> tuple:
-    """:func:`parse_sets` for a single parameter set (one value per parameter), as the
-    benchmarks that compare one setting against the defaults take it."""
+def parse_one_set(items: Iterable[str] | None, base: SOAMParams, *,
+                  where: str = "here") -> tuple:
+    """:func:`parse_sets` for a single parameter set (one value per parameter), as a
+    single run (``soam run``) and the benchmarks that compare one setting against the
+    defaults take it; ``where`` ends the error's message."""
     combos = parse_sets(items, base)
     if len(combos) != 1:
-        raise BenchUsageError("--set takes one value per parameter here")
+        raise BenchUsageError(f"--set: give one value per parameter {where}")
     return combos[0]
 
 

@@ -41,17 +41,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _build_params(args, dim_hint: int) -> SOAMParams:
-    from .bench import BenchUsageError, parse_sets
+    from .bench import BenchUsageError, parse_one_set
 
     base = SOAMParams.from_json(args.params) if args.params else preset(args.preset)
     try:
-        combos = parse_sets(args.set, base)
+        changes = dict(parse_one_set(args.set, base,
+                                     where="for a run (sweeps are for soam bench)"))
     except BenchUsageError as e:
         raise ParameterError(str(e)) from None
-    if len(combos) != 1:
-        raise ParameterError("--set: give one value per parameter for a run "
-                             "(sweeps are for soam bench)")
-    changes = dict(combos[0])
     changes.setdefault("dim", args.dim or dim_hint)
     return base.replace(**changes)
 
