@@ -804,6 +804,15 @@ def main(argv=None) -> int:
             print(f"soam-figures: error: unknown figure {f!r}; choose from "
                   f"{', '.join(FIGURES)}, fig11, all, doc", file=sys.stderr)
             return 2
+    n_hab, n_dis = args.fig8_wins
+    wait = sc.preset("default").recovery_wait
+    if n_hab < 2 or n_dis < wait + 2:
+        # Fig. 8 measures one habituating win's factor (the 2nd) and the first recovering win
+        # after the wait, so it needs those wins to exist
+        print(f"soam-figures: error: --fig8-wins {n_hab} {n_dis}: give at least 2 singular "
+              f"wins and {wait + 2} regular ones (the threshold recovers only after "
+              f"{wait} regular wins in a row)", file=sys.stderr)
+        return 2
     for n in ("noise_meshes",):
         for m in getattr(args, n):
             if not (TEST_DATA / f"{m}.ply").exists():

@@ -68,6 +68,20 @@ def test_an_unknown_figure_is_one_line_and_status_2(capsys):
     assert "fig99" in err and len(err.strip().splitlines()) == 1
 
 
+def test_fig8_with_too_few_wins_for_its_factors_is_one_line_and_status_2(capsys, tmp_path):
+    """Fig. 8 reads the 2nd habituating win and the first recovering one after the wait:
+    fewer wins than that is refused up front, not an IndexError, and nothing is written."""
+    wait = figures.sc.preset("default").recovery_wait
+    out = tmp_path / "f8"
+    assert figures.main(["fig8", "--fig8-wins", "2", str(wait + 1), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--fig8-wins" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+    assert figures.main(["fig8", "--fig8-wins", "2", str(wait + 2), "--quiet",
+                         "--out", str(out)]) == 0
+    assert (out / "fig8.png").exists()
+
+
 def test_the_committed_page_is_the_committed_summary_written_out():
     """docs/PAPER.md is generated from docs/paper/summary.json, never edited by hand, and
     every picture it shows is committed."""
