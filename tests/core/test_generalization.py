@@ -366,8 +366,8 @@ def test_vertex_jitter_makes_the_signals_follow_the_area_of_uneven_triangles():
     src = MeshSource(V, tri, name="square")
     X, _, _, _ = src.sample_full(60000, np.random.default_rng(1), weighted=True,
                                  vertex_jitter=0.5)
-    W = (X - src.points.min(0)) / (src.points.max(0) - src.points.min(0))
-    found = Delaunay(pts).find_simplex(W[:, :2])
+    lo, hi = src.points.min(0)[:2], src.points.max(0)[:2]  # the flat square's own axes
+    found = Delaunay(pts).find_simplex((X[:, :2] - lo) / (hi - lo))
     assert (found >= 0).all()
     share = np.bincount(found, minlength=len(tri)) / len(X)
     a = src.triangle_areas()
