@@ -112,12 +112,36 @@ def _load_mesh(path: str, ext: str):
         else:
             raise InputError(f"{path}: the file holds no mesh and no points")
     if isinstance(obj, trimesh.PointCloud):
-        return np.asarray(obj.vertices, dtype=np.float64), None
+        return _ply_cloud_with_normals(obj, path) or (
+            np.asarray(obj.vertices, dtype=np.float64), None, None)
     if not isinstance(obj, trimesh.Trimesh):
         raise InputError(f"{path}: unsupported content ({type(obj).__name__})")
     V = np.asarray(obj.vertices, dtype=np.float64)
     F = np.asarray(obj.faces, dtype=np.int64)
-    return V, (F if len(F) else None)
+    return V, (F if len(F) else None), None
+
+
+def _ply_cloud_with_normals(obj, path: str):
+    """``(points, None, normals)`` of a PLY point cloud whose vertices have ``nx, ny,
+    nz`` properties (as scanners and photogrammetry tools write them), read from the
+    file's own vertex rows so that each normal stays with its point; None for any other
+    cloud.  A normal that is not finite or has zero length is an :class:`InputError`
+    naming the vertex."""
+    raw = (getattr(obj, "metadata", None) or {}).get("_ply_raw") or {}
+    data = (raw.get("vertex") or {}).get("data")
+    if not isinstance(data, dict) or not all(k in data for k in ("x", "y", "z", "nx", "ny",
+                                                                   "nz")):
+        return None
+    col = lambda k: np.asarray(data[k], dtype=np.float64).reshape(-1)  # noqa: E731
+    P = np.column_stack([col("x"), col("y"), col("z")])
+    N = np.column_stack([col("nx"), col("ny"), col("nz")])
+    ln = np.linalg.norm(N, axis=1)
+    bad = ~(np.isfinite(ln) & (ln > 0))
+    if bad.any():
+        i = int(np.nonzero(bad)[0][0])
+        raise InputError(f"{path}: vertex {i} has a normal of zero length or a NaN "
+                         f"({N[i].tolist()}); give every point a normal, or none")
+    return P, None, N
 
 
 def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
@@ -135,7 +159,8 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
         cloud (no faces, no normals: how a scan arrives; the mesh's own
         topology is still the reference the result is compared with).  The
         points of a cloud of a surface in R^3 get normals estimated from the
-        points themselves (used unless ``cloud_normals = "none"``).
+        points themselves (used unless ``cloud_normals = "none"``), or, from a PLY
+        cloud whose vertices have ``nx, ny, nz``, the file's own normals.
     dim : 1, 2 or None
         The manifold dimension the run will assume; checked against the
         space's dimension.
@@ -167,7 +192,7 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
                          f"use one of {' '.join(INPUT_EXTENSIONS)}")
     if path.stat().st_size == 0:
         raise InputError(f"{name}: the file is empty")
-    faces = None
+    faces = normals = None
     try:
         if ext == ".npy":
             try:
@@ -180,7 +205,7 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
         elif ext in CLOUD_EXTENSIONS:
             P = read_points_text(str(path))
         else:
-            P, faces = _load_mesh(str(path), ext)
+            P, faces, normals = _load_mesh(str(path), ext)
     except UnicodeDecodeError:
         raise InputError(f"{name}: not a text file of coordinates") from None
     except OSError as e:
@@ -205,7 +230,8 @@ def load_input(spec: str, *, sampling: str = "vertices", dim: int | None = None,
     else:
         if sampling == "surface":
             raise InputError(f"{name}: surface sampling needs a mesh with faces")
-        src = PointSetSource(P, name=stem, dim_hint=dim or 2, estimate_normals=True)
+        src = PointSetSource(P, name=stem, dim_hint=dim or 2, estimate_normals=True,
+                             normals=normals)
     check_dim(src, dim, name)
     return src
 

@@ -81,7 +81,9 @@ class SOAMParams:
                                  "(principal directions of its 8 nearest samples, signs made "
                                  "to agree by mirror along the neighbour graph), so that the "
                                  "normal-aware competition and the position-and-normal lift act "
-                                 "on clouds as on meshes (none = clouds carry no normals).",
+                                 "on clouds as on meshes; a PLY cloud whose vertices have nx, "
+                                 "ny, nz keeps its own (none = clouds carry no normals, "
+                                 "estimated or given).",
                                  live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
                                 "Finite samples that know their surface: a drawn mesh vertex "

@@ -249,9 +249,11 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
 
 
 def _normals_off(source: Source, params: SOAMParams) -> bool:
-    """Whether a cloud's estimated normals are left out of the run (``cloud_normals =
-    "none"``): then it gets no normals and the flat jitter, as a cloud without any."""
-    return params.cloud_normals == "none" and getattr(source, "normals_estimated", False)
+    """Whether a cloud's normals, estimated or given with its points, are left out of the
+    run (``cloud_normals = "none"``): then it gets no normals and the flat jitter, as a
+    cloud without any."""
+    return params.cloud_normals == "none" and (getattr(source, "normals_estimated", False)
+                                               or getattr(source, "normals_given", False))
 
 
 def remedy_for(symptom: str, source: Source, params: SOAMParams) -> str | None:

@@ -143,7 +143,8 @@ class PointSetSource(Source):
 
     def __init__(self, points: np.ndarray, *, name: str = "points", dim_hint: int = 2,
                  reference: Topology | None = None, lfs: np.ndarray | None = None,
-                 normalise: bool = True, estimate_normals: bool = False):
+                 normalise: bool = True, estimate_normals: bool = False,
+                 normals: np.ndarray | None = None):
         P = np.asarray(points, dtype=np.float64)
         self.name = name
         self.ambient_dim = P.shape[1]
@@ -165,9 +166,23 @@ class PointSetSource(Source):
         self.local_spacing = np.ascontiguousarray(d[:, min(7, self.n_points) - 1])
         self._knn = nn[:, 1:]  # up to 8 nearest other samples
         self._area_cdf = None
-        if estimate_normals and dim_hint == 2 and self.ambient_dim == 3 and self.n_points > 9:
+        surface3 = dim_hint == 2 and self.ambient_dim == 3
+        if normals is not None and surface3:
+            # the file's own (a scanner's, a photogrammetry tool's): unit length, as given
+            N = np.asarray(normals, dtype=np.float64)
+            ln = np.linalg.norm(N, axis=1, keepdims=True)
+            self.normals = np.ascontiguousarray(N / np.where(ln > 0, ln, 1.0))
+            self.normals_given = True
+        elif estimate_normals and surface3 and self.n_points > 9:
             self.normals = self.estimate_normals()
             self.normals_estimated = True
+
+    def describe(self) -> dict:
+        d = super().describe()
+        d["normals"] = ("given" if self.normals_given else "estimated"
+                        if self.normals_estimated else "mesh" if self.normals is not None
+                        else None)
+        return d
 
     #: a point's weight is at most this many times the median weight, so that
     #: a stray point far from the rest (a scanner outlier) does not take a
@@ -251,6 +266,8 @@ class PointSetSource(Source):
     normals: np.ndarray | None = None
     #: the normals were estimated from the points (``cloud_normals``), not given
     normals_estimated: bool = False
+    #: the normals came with the points (a PLY cloud's nx, ny, nz), not from a mesh
+    normals_given: bool = False
 
     _tangents: np.ndarray | None = None
 

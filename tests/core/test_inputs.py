@@ -207,3 +207,70 @@ def test_fit_uses_the_parameters_set_after_a_reset():
     assert m.params_.sample_jitter == 0.0
     m.fit(X, max_signals=20_000)
     assert m.params_ == preset("paper")
+
+
+# --- a PLY point cloud with its own normals (nx, ny, nz) -------------------------------
+
+def _write_ply_cloud(path, P, N=None):
+    props = ["x", "y", "z"] + (["nx", "ny", "nz"] if N is not None else [])
+    rows = P if N is None else np.hstack([P, N])
+    head = ["ply", "format ascii 1.0", f"element vertex {len(P)}",
+            *[f"property double {p}" for p in props], "end_header"]
+    path.write_text("\n".join(head + [" ".join(repr(float(v)) for v in r) for r in rows]) + "\n")
+    return str(path)
+
+
+def test_a_ply_cloud_keeps_the_normals_it_comes_with(tmp_path, data_dir):
+    """A scan's normals (nx, ny, nz in the PLY) are used as they are, each with its own
+    point: thing_697224's vertices as a cloud with its mesh's normals converge to its
+    torus, which its estimated normals do not (cloud_ablation, README)."""
+    from soam_core import SOAMParams
+    from soam_core.runner import run
+    from soam_core.topology import homeomorphic
+
+    mesh = load_input(str(data_dir / "thing_697224.ply"))
+    P = mesh.points / mesh.scale + mesh.offset  # back to the file's coordinates
+    rng = np.random.default_rng(0)
+    order = rng.permutation(len(P))  # rows in another order: each normal stays with its point
+    N = mesh.normals[order] * rng.uniform(0.5, 3.0, (len(P), 1))  # not unit length
+    src = load_input(_write_ply_cloud(tmp_path / "scan.ply", P[order], N))
+    assert src.normals_given and not src.normals_estimated
+    assert src.describe()["normals"] == "given"
+    assert np.allclose(src.normals, mesh.normals[order], atol=1e-9)
+    res = run(src, SOAMParams(), seed=0, max_signals=2_000_000)
+    assert res.converged and homeomorphic(res.topology, mesh.reference)
+    # without them the points are a bare cloud again, with estimated normals
+    bare = load_input(_write_ply_cloud(tmp_path / "bare.ply", P))
+    assert bare.normals_estimated and not bare.normals_given
+    assert bare.describe()["normals"] == "estimated"
+
+
+def test_cloud_normals_none_drops_given_normals_too(tmp_path, data_dir):
+    from soam_core import SOAM, preset
+    from soam_core.runner import feed
+
+    mesh = load_input(str(data_dir / "torus.ply"))
+    src = load_input(_write_ply_cloud(tmp_path / "t.ply", mesh.points, mesh.normals))
+    seen = {}
+
+    class Spy(SOAM):
+        def partial_fit(self, X, *a, normals=None, **k):
+            seen["normals"] = normals
+            return super().partial_fit(X, *a, normals=normals, **k)
+
+    for mode in ("estimate", "none"):
+        feed(Spy(preset("default").replace(cloud_normals=mode), random_state=0), src, 200,
+             np.random.default_rng(0))
+        used = np.abs(seen["normals"]).sum(1) > 0
+        assert used.all() if mode == "estimate" else not used.any()
+
+
+def test_a_ply_cloud_with_a_bad_normal_names_the_vertex(tmp_path, capsys):
+    P = np.random.default_rng(0).random((30, 3))
+    N = np.tile([0.0, 0.0, 1.0], (30, 1))
+    N[7] = 0.0
+    path = _write_ply_cloud(tmp_path / "bad.ply", P, N)
+    with pytest.raises(InputError, match=r"bad\.ply: vertex 7 has a normal of zero length"):
+        load_input(path)
+    rc, _, err = _cli(["run", path], capsys)
+    assert rc == 2 and "vertex 7" in err and len(err.strip().splitlines()) == 1
