@@ -146,8 +146,39 @@ def topology_text(r: dict) -> str:
     return f"{text}, genus {g}"
 
 
-def diagnose(snapshot: Snapshot, history: list) -> dict:
-    """Which of the paper's failure symptoms (§V.D) a run that did not converge shows."""
+#: A cloud's point whose 8 nearest samples lie further than this from a plane (least over
+#: summed eigenvalue of their scatter, :meth:`~soam_core.sources.PointSetSource.fit_flatness`)
+#: has an estimated normal that may be far off: at a narrow gap, a thin part or a sharp crease
+#: its neighbours come from two sheets (README, Known limitations: the few normals more than
+#: 25° off are what holds most clouds back, and they sit there)
+UNRELIABLE_FIT = 0.03
+#: the symptom's units blame the estimated normals when at least this share of them lie at
+#: such points, and 1.5 times the share of all units
+UNRELIABLE_SHARE = 0.5
+
+
+def _unreliable_normals(snapshot: Snapshot, mask: np.ndarray, source) -> dict | None:
+    """For a cloud with estimated normals: how many of the units in ``mask`` have one of
+    their 3 nearest samples where the normal's fit is not flat (:data:`UNRELIABLE_FIT`),
+    against the share of all units; None for any other input or when it is not telling."""
+    if source is None or not getattr(source, "normals_estimated", False) or not mask.any():
+        return None
+    from scipy.spatial import cKDTree
+
+    d = source.ambient_dim
+    k = min(3, source.n_points)
+    nn = cKDTree(source.points).query(snapshot.positions[:, :d], k=k)[1].reshape(len(mask), k)
+    at = (source.fit_flatness() > UNRELIABLE_FIT)[nn].any(axis=1)
+    share, base = float(at[mask].mean()), float(at.mean())
+    if share < UNRELIABLE_SHARE or share < 1.5 * base:
+        return None
+    return {"units": int(at[mask].sum()), "of": int(mask.sum()), "share": round(share, 3),
+            "all_units_share": round(base, 3)}
+
+
+def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
+    """Which of the paper's failure symptoms (§V.D) a run that did not converge shows;
+    with the run's ``source``, also whether a cloud's estimated normals are to blame."""
     c = snapshot.counts
     n = max(1, snapshot.n_units)
     tail = history[-max(1, len(history) // 4):]
@@ -194,9 +225,18 @@ def diagnose(snapshot: Snapshot, history: list) -> dict:
         symptom = ("none", "no unstable unit left")
         where_mask = np.zeros(len(st), bool)
     where = P[where_mask]
+    blame = _unreliable_normals(snapshot, where_mask, source) if symptom[0] in ("a", "b") \
+        else None
+    if blame:
+        symptom = (symptom[0], symptom[1] + (
+            f"; but {blame['units']} of these {blame['of']} units lie where the cloud's "
+            "estimated normals are unreliable (the nearest samples are not on a plane: a "
+            f"narrow gap, a thin part or a sharp crease), against {100 * blame['all_units_share']:.0f} % "
+            "of all units, so wrong normals there are the likelier cause"))
     return {
         "symptom": symptom[0],
         "explanation": symptom[1],
+        "normals_unreliable": blame,
         "persistent_states": pers,
         "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
@@ -236,8 +276,12 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
                     first_convergence=model.first_convergence_, seconds=seconds,
                     r_min_used=model.r_min_, history=history)
     if not converged:
-        res.diagnosis = diagnose(snap, history)
+        res.diagnosis = diagnose(snap, history, source)
         remedy = remedy_for(res.diagnosis["symptom"], source, params)
+        if res.diagnosis["normals_unreliable"]:
+            fix = ("give the points their own normals (a PLY cloud with nx, ny, nz, as "
+                   "scanners and photogrammetry tools write them), or the mesh if there is one")
+            remedy = f"{fix}; otherwise {remedy}" if remedy else fix
         if res.diagnosis["symptom"] == "refining" and \
                 res.diagnosis["persistent_states"].get("singular"):
             also = remedy_for("b", source, params)  # what to try if they stay

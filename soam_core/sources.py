@@ -278,6 +278,22 @@ class PointSetSource(Source):
         Q -= Q.mean(axis=1, keepdims=True)
         return np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))[1]
 
+    _flatness: np.ndarray | None = None
+
+    def fit_flatness(self) -> np.ndarray:
+        """(n,) per point: the least eigenvalue of the scatter of its 8 nearest samples over
+        the sum of the three (0 when they lie on a plane, at most 1/3), the fit an estimated
+        normal comes from; computed on first use (R^3 only: zeros elsewhere)."""
+        if self._flatness is None:
+            if self.ambient_dim != 3:
+                self._flatness = np.zeros(self.n_points)
+            else:
+                Q = self.points[self._knn] - self.points[:, None, :]
+                Q -= Q.mean(axis=1, keepdims=True)
+                ev = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", Q, Q))
+                self._flatness = ev[:, 0] / np.maximum(ev.sum(axis=1), 1e-300)
+        return self._flatness
+
     def _tangents_from(self, vec: np.ndarray) -> np.ndarray:
         # the largest dim_hint eigenvectors span the tangent
         top = vec[:, :, ::-1][:, :, :self.dim_hint]

@@ -237,6 +237,39 @@ def test_diagnosis_names_a_run_that_was_still_refining():
     assert "max-signals" in remedy_for("refining", src, SOAMParams())
 
 
+def test_diagnosis_blames_a_clouds_estimated_normals_where_their_fits_are_not_flat(data_dir):
+    """homer's vertices as a bare cloud keep singular units at the gap between its legs and
+    its lips, where the estimated normals are off (README): the diagnosis says so and what
+    to give it; its mesh, and the same points with their normals given, get no such line."""
+    from soam_core.sources import PointSetSource
+
+    path = str(data_dir / "homer.ply")
+    cloud = load_input(path, sampling="cloud")
+    r = run(cloud, SOAMParams(), seed=0, max_signals=1_000_000)
+    assert not r.converged
+    d = r.diagnosis
+    blame = d["normals_unreliable"]
+    assert d["symptom"] in ("a", "b") and blame is not None
+    assert blame["share"] >= 0.5 and blame["share"] >= 1.5 * blame["all_units_share"]
+    assert "estimated normals are unreliable" in d["explanation"]
+    assert d["remedy"].startswith("give the points their own normals")
+    # the flatness the rule reads: a plane's points are flat, a crease's not
+    g = np.stack(np.meshgrid(np.arange(6.0), np.arange(6.0)), -1).reshape(-1, 2)
+    plane = PointSetSource(np.c_[g, np.zeros(len(g))])
+    assert np.allclose(plane.fit_flatness(), 0.0, atol=1e-12)
+    fold = PointSetSource(np.c_[g, np.abs(g[:, 0] - 2.5) * 2.0])  # a sharp V-shaped crease
+    crease, flank = np.abs(g[:, 0] - 2.5) < 1, np.abs(g[:, 0] - 2.5) > 2
+    assert np.median(fold.fit_flatness()[crease]) > 0.03
+    assert np.allclose(fold.fit_flatness()[flank], 0.0, atol=1e-12)
+    # no estimate, no blame: the same points with the mesh's normals given
+    mesh = load_input(path)
+    given = PointSetSource(mesh.points, normals=mesh.normals, normalise=False,
+                           reference=mesh.reference)
+    assert given.normals_given and not given.normals_estimated
+    r2 = run(given, SOAMParams(), seed=0, max_signals=200_000)
+    assert r2.converged or r2.diagnosis["normals_unreliable"] is None
+
+
 def test_jittered_cloud_signals_carry_no_spacing_so_no_floor():
     """r_min_local bounds the resolution by the spacing of a sample drawn as it is;
     jittered signals are fresh points of each sample's disk, so they carry 0."""
