@@ -232,7 +232,7 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
             f"; but {blame['units']} of these {blame['of']} units lie where the cloud's "
             "estimated normals are unreliable (the nearest samples are not on a plane: a "
             f"narrow gap, a thin part or a sharp crease), against {100 * blame['all_units_share']:.0f} % "
-            "of all units, so wrong normals there are the likelier cause"))
+            "of all units: wrong normals there may be the cause"))
     return {
         "symptom": symptom[0],
         "explanation": symptom[1],
