@@ -161,8 +161,9 @@ def _unreliable_normals(snapshot: Snapshot, mask: np.ndarray, source) -> dict | 
     """For a cloud with estimated normals: how many of the units in ``mask`` have one of
     their 3 nearest samples where the normal's fit is not flat (:data:`UNRELIABLE_FIT`),
     against the share of all units; None for any other input or when it is not telling."""
-    if source is None or not getattr(source, "normals_estimated", False) or not mask.any():
-        return None
+    if not getattr(source, "normals_estimated", False) or not mask.any() \
+            or not callable(getattr(source, "fit_flatness", None)):
+        return None  # not a cloud of its own points (a tracked sequence's frames change)
     from scipy.spatial import cKDTree
 
     d = source.ambient_dim
