@@ -271,12 +271,56 @@ class PointSetSource(Source):
 
     _tangents: np.ndarray | None = None
 
+    #: a fit's neighbours leave an angular gap around the point (seen in the fitted
+    #: plane) of at most this many degrees, or the fit is made again with more of them
+    FIT_GAP_DEGREES = 90.0
+    #: the neighbourhood sizes tried in turn, the last one kept whatever its gap
+    FIT_SIZES = (8, 12, 16, 24, 32)
+
     def _principal_axes(self) -> np.ndarray:
         """(n, d, d) per point: the eigenvectors (columns, by ascending eigenvalue)
-        of the scatter of its 8 nearest samples."""
+        of the scatter of its 8 nearest samples, or, for a surface in R^3 where those
+        8 lie to one side of it or along a line through it (an angular gap of more than
+        :attr:`FIT_GAP_DEGREES` around it in the fitted plane), of the first of
+        :attr:`FIT_SIZES` nearest that close the gap.  Meshes made of rings of vertices
+        (the heptoroid: each vertex's 8 nearest on its own ring, a curve, whose plane is
+        the tube's cross-section, 90° from the surface) and the edges of thin parts
+        otherwise get a normal that lies in the surface."""
         Q = self.points[self._knn] - self.points[:, None, :]
-        Q -= Q.mean(axis=1, keepdims=True)
-        return np.linalg.eigh(np.einsum("nki,nkj->nij", Q, Q))[1]
+        vec = self._scatter_axes(Q)
+        sizes = [k for k in self.FIT_SIZES[1:] if k < self.n_points]
+        if self.ambient_dim != 3 or self.dim_hint != 2 or not sizes:
+            return vec
+        gap = np.radians(self.FIT_GAP_DEGREES)
+        todo = np.flatnonzero(self._max_gap(vec, Q) >= gap)
+        if not len(todo):
+            return vec
+        nn = cKDTree(self.points).query(self.points[todo], k=sizes[-1] + 1, workers=-1)[1]
+        for k in sizes:
+            Qk = self.points[nn[:, 1:k + 1]] - self.points[todo, None, :]
+            vk = self._scatter_axes(Qk)
+            ok = np.ones(len(todo), dtype=bool) if k == sizes[-1] else \
+                self._max_gap(vk, Qk) < gap
+            vec[todo[ok]] = vk[ok]
+            todo, nn = todo[~ok], nn[~ok]
+            if not len(todo):
+                break
+        return vec
+
+    @staticmethod
+    def _scatter_axes(Q: np.ndarray) -> np.ndarray:
+        """Eigenvectors (columns, ascending) of the scatter of each row's offsets ``Q``."""
+        Qc = Q - Q.mean(axis=1, keepdims=True)
+        return np.linalg.eigh(np.einsum("nki,nkj->nij", Qc, Qc))[1]
+
+    @staticmethod
+    def _max_gap(vec: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """Per row: the largest angle between consecutive offsets ``Q`` seen around the
+        point in the plane of the two largest axes of ``vec``."""
+        t1, t2 = vec[:, :, 2], vec[:, :, 1]
+        a = np.sort(np.arctan2((Q * t2[:, None, :]).sum(-1), (Q * t1[:, None, :]).sum(-1)),
+                    axis=1)
+        return np.diff(np.concatenate([a, a[:, :1] + 2 * np.pi], axis=1), axis=1).max(axis=1)
 
     _flatness: np.ndarray | None = None
 
