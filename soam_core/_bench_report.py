@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from .export import atomic_open, atomic_write_text
+from .export import atomic_open, atomic_write_text, json_default
 from ._bench_jobs import CSV_COLUMNS, Job, _fmt_value, failed_result
 
 
@@ -108,22 +108,6 @@ def _cell(v) -> str:
     return str(v)
 
 
-def _jsonable(o):
-    import numpy as np
-
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
-
-
 class Outputs:
     """Everything written in ``--out``, kept current as jobs finish."""
 
@@ -210,7 +194,7 @@ class Outputs:
                    wall_seconds=round(time.monotonic() - self.t0, 3),
                    parameter_sets=[dict(p) for p in self.psets], jobs=rows)
         atomic_write_text(self.out / "results.json",
-                          json.dumps(doc, indent=1, default=_jsonable, ensure_ascii=False)
+                          json.dumps(doc, indent=1, default=json_default, ensure_ascii=False)
                           + "\n")
 
 

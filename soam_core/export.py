@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ExportError", "atomic_open", "atomic_write_text", "write_ply", "write_obj",
-           "save_network", "NETWORK_FORMATS"]
+__all__ = ["ExportError", "atomic_open", "atomic_write_text", "json_default", "write_ply",
+           "write_obj", "save_network", "NETWORK_FORMATS"]
 
 NETWORK_FORMATS = (".ply", ".obj")
 
@@ -54,6 +54,22 @@ def atomic_open(path, mode: str = "wb"):
 def atomic_write_text(path, text: str) -> None:
     with atomic_open(path, "w") as fh:
         fh.write(text)
+
+
+def json_default(o):
+    """``json.dumps(..., default=json_default)``: NumPy scalars and arrays as plain
+    numbers and lists, paths as strings; anything else is a TypeError."""
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
 
 
 def _coords3(P: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ import numpy as np
 
 import soam_core as sc
 from soam_core import _kernels as K
-from soam_core.export import atomic_write_text
+from soam_core.export import atomic_write_text, json_default
 from soam_core.runner import advance, feed, finish_run, start_run
 from soam_core.sources import TWO_PI, PointSetSource, _helix, make_shape
 from soam_core.states import STATE_NAMES, UnitState
@@ -839,14 +839,14 @@ def main(argv=None) -> int:
         entry["command"] = shlex.join(["soam-figures", n, *_settings_argv(args, n)])
         summary["figures"][n] = entry
         summary["soam_version"] = sc.__version__
-        atomic_write_text(summary_path, json.dumps(summary, indent=1, default=_jsonable) + "\n")
+        atomic_write_text(summary_path, json.dumps(summary, indent=1, default=json_default) + "\n")
         ctx.log(f"soam-figures: {n} done in {entry['wall_seconds']} s"
                 + (f" (skipped: {entry['skipped']})" if "skipped" in entry else ""))
     if names:
         summary["last_run"] = {"figures": list(dict.fromkeys(names)),
                                "wall_seconds": round(time.perf_counter() - t_all, 1),
                                "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        atomic_write_text(summary_path, json.dumps(summary, indent=1, default=_jsonable) + "\n")
+        atomic_write_text(summary_path, json.dumps(summary, indent=1, default=json_default) + "\n")
     if want_doc or args.doc:
         doc = Path(args.doc or "docs/PAPER.md")
         write_paper_doc(summary, doc, images=os.path.relpath(out, doc.parent))
@@ -872,18 +872,6 @@ def _settings_argv(args, name) -> list[str]:
         else:
             out += [opt, str(v)]
     return out
-
-
-def _jsonable(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON: {type(o).__name__}")
 
 
 from ._paper_doc import write_paper_doc  # noqa: E402  (the page's text lives there)
