@@ -287,7 +287,8 @@ class PointSetSource(Source):
         the tube's cross-section, 90° from the surface) and the edges of thin parts
         otherwise get a normal that lies in the surface."""
         Q = self.points[self._knn] - self.points[:, None, :]
-        vec = self._scatter_axes(Q)
+        ev, vec = self._scatter_eig(Q)
+        self._flatness = self._flatness_of(ev)  # the 8 nearest's, for fit_flatness
         sizes = [k for k in self.FIT_SIZES[1:] if k < self.n_points]
         if self.ambient_dim != 3 or self.dim_hint != 2 or not sizes:
             return vec
@@ -298,7 +299,7 @@ class PointSetSource(Source):
         nn = cKDTree(self.points).query(self.points[todo], k=sizes[-1] + 1, workers=-1)[1]
         for k in sizes:
             Qk = self.points[nn[:, 1:k + 1]] - self.points[todo, None, :]
-            vk = self._scatter_axes(Qk)
+            vk = self._scatter_eig(Qk)[1]
             ok = np.ones(len(todo), dtype=bool) if k == sizes[-1] else \
                 self._max_gap(vk, Qk) < gap
             vec[todo[ok]] = vk[ok]
@@ -308,10 +309,17 @@ class PointSetSource(Source):
         return vec
 
     @staticmethod
-    def _scatter_axes(Q: np.ndarray) -> np.ndarray:
-        """Eigenvectors (columns, ascending) of the scatter of each row's offsets ``Q``."""
+    def _scatter_eig(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues and eigenvectors (columns), ascending, of the scatter of each row's
+        offsets ``Q`` about their mean."""
         Qc = Q - Q.mean(axis=1, keepdims=True)
-        return np.linalg.eigh(np.einsum("nki,nkj->nij", Qc, Qc))[1]
+        return np.linalg.eigh(np.einsum("nki,nkj->nij", Qc, Qc))
+
+    def _flatness_of(self, ev: np.ndarray) -> np.ndarray:
+        """Least over summed eigenvalue of each scatter (zeros outside R^3)."""
+        if self.ambient_dim != 3:
+            return np.zeros(len(ev))
+        return ev[:, 0] / np.maximum(ev.sum(axis=1), 1e-300)
 
     @staticmethod
     def _max_gap(vec: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -326,16 +334,12 @@ class PointSetSource(Source):
 
     def fit_flatness(self) -> np.ndarray:
         """(n,) per point: the least eigenvalue of the scatter of its 8 nearest samples over
-        the sum of the three (0 when they lie on a plane, at most 1/3), the fit an estimated
-        normal comes from; computed on first use (R^3 only: zeros elsewhere)."""
+        the sum of the three (0 when they lie on a plane, at most 1/3), the first fit an
+        estimated normal is tried from (R^3 only: zeros elsewhere).  Kept from the normals'
+        estimate, or computed on first use."""
         if self._flatness is None:
-            if self.ambient_dim != 3:
-                self._flatness = np.zeros(self.n_points)
-            else:
-                Q = self.points[self._knn] - self.points[:, None, :]
-                Q -= Q.mean(axis=1, keepdims=True)
-                ev = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", Q, Q))
-                self._flatness = ev[:, 0] / np.maximum(ev.sum(axis=1), 1e-300)
+            Q = self.points[self._knn] - self.points[:, None, :]
+            self._flatness = self._flatness_of(self._scatter_eig(Q)[0])
         return self._flatness
 
     def _tangents_from(self, vec: np.ndarray) -> np.ndarray:
