@@ -12,7 +12,11 @@ estimates three things the mesh knows:
   third of the mesh's one-ring area), lifted as the mesh's are;
 * ``cells``:   where a drawn point's signal goes (``vertex_jitter``): a random point of its
   osculating disk, against a random point of its dual cell on the mesh's own triangles
-  (with the cloud's own normals blended there).
+  (with the cloud's own normals blended there);
+  ``cocone``, the same on triangles made from the cloud alone: the cocone triangles of its
+  3-D Delaunay triangulation (Amenta, Choi, Dey and Leekha 2002), with the normals the
+  variant has as the cocones' axes: whether a triangulation of the points would do what the
+  mesh's does.
 
 Each variant runs the cloud with the defaults and the named ingredients taken from the
 mesh (``none``: the cloud as it is; ``mesh``: the mesh's vertices, as ``--sampling
@@ -21,7 +25,7 @@ vertices``).  A variant that converges where ``none`` does not locates the gap. 
 variant the runs homeomorphic.
 
     python benchmarks/cloud_ablation.py [--meshes ../shared/meshes] [--only a,b]
-        [--variants none,normals,worst,weights,cells,normals+weights,mesh] [--seeds 1]
+        [--variants none,normals,worst,weights,cells,cocone,normals+weights,mesh] [--seeds 1]
         [--max-signals 10000000] [--workers 2]
 """
 
@@ -41,10 +45,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from cloud_normals import mesh_names  # noqa: E402
 
-INGREDIENTS = ("normals", "worst", "weights", "cells")
+INGREDIENTS = ("normals", "worst", "weights", "cells", "cocone")
 
 #: ``worst``: an estimated normal this far from the mesh's (direction only) is replaced
 WORST_DEGREES = 25.0
+#: ``cocone``: a triangle is kept where its dual Voronoi edge meets every corner's cocone,
+#: the points whose direction from the corner is within this angle of its tangent plane
+COCONE_DEGREES = 22.5
 DEFAULT_VARIANTS = "none,normals,worst,weights,cells,normals+weights,mesh"
 
 
@@ -72,6 +79,72 @@ def worst_replaced(est: np.ndarray, ref: np.ndarray,
     return np.ascontiguousarray(out)
 
 
+def _circumcentres(P: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The circumcentres of the tetrahedra ``P[T]``, and which are not flat."""
+    a = P[T[:, 0]]
+    E = P[T[:, 1:]] - a[:, None, :]  # (m, 3, 3): the edges from the first corner
+    rhs = 0.5 * (E * E).sum(-1)
+    det = np.linalg.det(E)
+    ok = np.abs(det) > 1e-12 * np.abs(E).max(axis=(1, 2)) ** 3
+    C = np.full(a.shape, np.nan)
+    C[ok] = a[ok] + np.linalg.solve(E[ok], rhs[ok][..., None])[..., 0]
+    return C, ok
+
+
+def cocone_faces(P: np.ndarray, N: np.ndarray, degrees: float = COCONE_DEGREES) -> np.ndarray:
+    """(f, 3) the cocone triangles of the points ``P`` with axes ``N`` (signs aside).
+
+    A triangle of the Delaunay tetrahedralisation is kept if the Voronoi edge dual to it
+    (the segment between its two tetrahedra's circumcentres; a ray outwards on the hull)
+    meets the cocone of each of its corners p: the points x with (x - p) within
+    ``degrees`` of the plane normal to p's axis.  Outside the cocone lie two opposite
+    cones, each convex, so a segment misses the cocone only if both ends lie in the same
+    one."""
+    from scipy.spatial import Delaunay
+
+    D = Delaunay(P)
+    T, NB = D.simplices, D.neighbors
+    C, ok = _circumcentres(P, T)
+    s = np.sin(np.radians(degrees))
+
+    def side(vec, n):  # +1 / -1: in the cone along +n / -n; 0: in the cocone
+        c = (vec * n).sum(1) / np.maximum(np.linalg.norm(vec, axis=1), 1e-300)
+        return np.where(c > s, 1, np.where(c < -s, -1, 0))
+
+    out = []
+    for i in range(4):
+        t1 = np.arange(len(T))
+        t2 = NB[:, i]
+        once = (t2 < 0) | (t1 < t2)  # each inner triangle from one of its two tetrahedra
+        t1, t2 = t1[once], t2[once]
+        F = T[t1][:, [j for j in range(4) if j != i]]
+        hull = t2 < 0
+        t2c = np.maximum(t2, 0)
+        # a hull triangle's Voronoi edge is a ray away from the tetrahedron's fourth corner
+        fn = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
+        fn *= np.where((fn * (P[T[t1, i]] - P[F[:, 0]])).sum(1) > 0, -1.0, 1.0)[:, None]
+        keep = ok[t1] & (hull | ok[t2c])
+        for v in range(3):
+            p, n = P[F[:, v]], N[F[:, v]]
+            a = side(C[t1] - p, n)
+            b = np.where(hull, side(fn, n), side(C[t2c] - p, n))
+            keep &= (a == 0) | (b == 0) | (a * b < 0)
+        out.append(F[keep])
+    return np.vstack(out)
+
+
+def _cells_of(cloud, mesh):
+    """A jitter for ``cloud`` that draws on ``mesh``'s dual cells with the cloud's normals."""
+    def jitter(idx, X, S, N, rng, c):
+        own = mesh.normals
+        mesh.normals = cloud.normals  # the mesh's triangles, the cloud's normals
+        try:
+            return mesh._jitter_dual(idx, rng, c)
+        finally:
+            mesh.normals = own
+    return jitter
+
+
 def hybrid_source(path: str, take: tuple[str, ...]):
     """The mesh at ``path`` as a bare cloud, with the ingredients in ``take`` its mesh's."""
     from soam_core import load_input
@@ -85,6 +158,8 @@ def hybrid_source(path: str, take: tuple[str, ...]):
     if "normals" in take and "worst" in take:
         raise SystemExit("cloud_ablation: normals and worst are two ways of taking the normals; "
                          "name one")
+    if "cells" in take and "cocone" in take:
+        raise SystemExit("cloud_ablation: cells and cocone are two sets of triangles; name one")
     if "normals" in take:  # before the run smooths them (normal_scale), as the mesh's are
         cloud.normals = mesh.normals.copy()
     if "worst" in take:
@@ -96,14 +171,14 @@ def hybrid_source(path: str, take: tuple[str, ...]):
         cloud.point_areas = point_areas
         cloud._forget_areas()
     if "cells" in take:
-        def jitter(idx, X, S, N, rng, c):
-            own = mesh.normals
-            mesh.normals = cloud.normals  # the mesh's triangles, the cloud's normals
-            try:
-                return mesh._jitter_dual(idx, rng, c)
-            finally:
-                mesh.normals = own
-        cloud._jitter_osculating = jitter
+        cloud._jitter_osculating = _cells_of(cloud, mesh)
+    if "cocone" in take:  # the axes: the normals the variant has, before smoothing
+        from soam_core.sources import MeshSource
+
+        soup = MeshSource(cloud.points, cocone_faces(cloud.points, cloud.normals), name="cocone")
+        if not np.allclose(soup.points, cloud.points):
+            raise SystemExit(f"cloud_ablation: {path}: the cocone's points are not the cloud's")
+        cloud._jitter_osculating = _cells_of(cloud, soup)
     return cloud
 
 

@@ -629,6 +629,27 @@ def test_cloud_ablation_swaps_exactly_the_named_ingredients(data_dir):
     assert not np.allclose(plain.point_areas(6.0), mesh.point_areas())
 
 
+def test_cloud_ablation_cocone_triangulates_the_cloud_alone(data_dir):
+    """``cocone``: the cloud's signals go to dual cells of triangles made from its own points
+    (the cocone triangles of their Delaunay tetrahedralisation), local ones, covering every
+    point; a wrong axis (a tangent direction) keeps a different, far larger set."""
+    ab = _cloud_ablation()
+    path = str(data_dir / "torus.ply")
+    cloud = load_input(path, sampling="cloud")
+    F = ab.cocone_faces(cloud.points, cloud.normals)
+    assert len(np.unique(F)) == cloud.n_points
+    longest = np.linalg.norm(cloud.points[F] - cloud.points[np.roll(F, 1, axis=1)], axis=2)
+    assert (longest.max(1) <= 1.01 * cloud.local_spacing[F].max(1)).all()
+    assert len(ab.cocone_faces(cloud.points, cloud.tangent_frames()[:, 0])) > 3 * len(F)
+    src = ab.hybrid_source(path, ("cocone",))
+    X, _, _, N = src.sample_full(300, np.random.default_rng(0), weighted=True,
+                                 vertex_jitter=0.5, lift=6.0, normal_scale=0.0)
+    assert _distance_to_faces(X, cloud.points, F).max() < 1e-6
+    assert (np.linalg.norm(N, axis=1) > 0.9).all()
+    with pytest.raises(SystemExit, match="cells and cocone"):
+        ab.hybrid_source(path, ("cells", "cocone"))
+
+
 def test_cloud_ablation_names_a_bad_variant():
     ab = _cloud_ablation()
     assert ab.parse_variant("normals+cells") == ("normals", "cells")
