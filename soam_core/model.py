@@ -26,6 +26,32 @@ def _pow2(n: int) -> int:
     return 1 << max(4, int(n - 1).bit_length())
 
 
+
+def floor_lift(source, p: SOAMParams) -> float | None:
+    """The λ_n that ``p`` asks for on ``source`` when that is more than ``normal_lift``,
+    else None: for a finite sample with known normals (mesh vertices, a cloud that came
+    with its own; not fresh surface points, which have no floor, nor a cloud whose normals
+    were estimated, whose errors a larger lift would weigh more), ``lift_per_floor`` times
+    the median of the resolution floor min(``r_min_local`` × local spacing, R/2).
+
+    The floor keeps a unit's threshold, hence the network's edges, at least that
+    long.  Lifted, a tube of radius ρ is a circle of radius sqrt(ρ² + λ_n²) in
+    position-and-normal space, so however thin the tube, a network whose edges are
+    r long goes round it with at least 2π λ_n / r units: with λ_n at 0.8 times the
+    floor, five, enough for a ring of triangles.  Below that (the heptoroid's tubes,
+    LFS 2.2 against a floor of 10.6) the network cannot close round the tube and
+    keeps it singular."""
+    if p.normal_lift <= 0 or p.lift_per_floor <= 0 or p.r_min_local <= 0 or p.dim != 2:
+        return None
+    S = getattr(source, "local_spacing", None)
+    if S is None or len(S) == 0 or getattr(source, "sampling", None) == "surface" \
+            or getattr(source, "normals_estimated", False):
+        return None
+    floor = np.minimum(p.r_min_local * np.asarray(S, dtype=np.float64), 0.5 * p.R)
+    lam = p.lift_per_floor * float(np.median(floor))
+    return lam if lam > p.normal_lift else None
+
+
 class SOAM:
     """Self-Organizing Adaptive Map (Piastra, 2009).
 
@@ -115,6 +141,7 @@ class SOAM:
         p = self.params_
         src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False,
                              estimate_normals=p.cloud_normals == "estimate")
+        self.lift_override = floor_lift(src, p)
         rng = self._rng()
         done = 0
         while done < max_signals:
@@ -122,7 +149,7 @@ class SOAM:
             Xs, L, S, N = src.sample_full(m, rng, jitter=p.sample_jitter,
                                           weighted=p.sample_weights == "area",
                                           vertex_jitter=p.vertex_jitter,
-                                          lift=p.normal_lift, normal_scale=p.normal_scale)
+                                          lift=self.lift_, normal_scale=p.normal_scale)
             self._feed(Xs, L, stop_on_convergence=True, S=S,
                        N=N if src.normals is not None else None)
             done += m
@@ -370,6 +397,21 @@ class SOAM:
         derived = getattr(self, "r_min_override", None)
         return float(max(p.r_min, derived)) if derived else p.r_min
 
+    @property
+    def lifted_(self) -> bool:
+        """Whether the network lives in position-and-normal space (fixed by its
+        first signals: the lift on, and normals with them)."""
+        return hasattr(self, "_st") and self._st["pos"].shape[1] > self._grid_d
+
+    @property
+    def lift_(self) -> float:
+        """The λ_n in force: the parameter, or the value raised to the sample's
+        resolution floor (:func:`floor_lift`), whichever is larger."""
+        p = self._p if hasattr(self, "_p") else self.params_
+        raised = getattr(self, "lift_override", None)
+        return float(max(p.normal_lift, raised)) if raised and p.normal_lift > 0 \
+            else p.normal_lift
+
     def _lift(self, X: np.ndarray, N):
         """``(X, N)`` in position-and-normal space when ``normal_lift`` is on:
         each signal x with unit normal n becomes (x, λ_n n), and its normal
@@ -379,7 +421,7 @@ class SOAM:
         else:
             ln = np.linalg.norm(N, axis=1, keepdims=True)
             n = np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
-        return (np.ascontiguousarray(np.hstack([X, self._p.normal_lift * n])),
+        return (np.ascontiguousarray(np.hstack([X, self.lift_ * n])),
                 np.ascontiguousarray(np.hstack([n, np.zeros_like(n)])))
 
     def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None, N=None) -> int:
@@ -394,9 +436,9 @@ class SOAM:
                 raise ValueError(f"derived r_min {self.r_min_:.3g} is not below R = {self._p.R}")
             # The network's space is fixed by its first signals: position-and-normal
             # space if normal_lift is on and they come with normals, else the input's.
-            lifted = bool(self._p.normal_lift > 0 and N is not None and np.any(N))
+            lifted = bool(self.lift_ > 0 and N is not None and np.any(N))
         else:
-            lifted = self._st["pos"].shape[1] > self._grid_d
+            lifted = self.lifted_
         if lifted:
             X, N = self._lift(X, N)
         if first:
@@ -485,6 +527,7 @@ class SOAM:
             "cell": float(self._cell),
             "cell_n": int(self._cell_n),
             "r_min_override": getattr(self, "r_min_override", None),
+            "lift_override": getattr(self, "lift_override", None),
             "has_boundary": self.has_boundary,
             "rng": self._rng_.bit_generator.state if hasattr(self, "_rng_") else None,
         }
@@ -535,10 +578,11 @@ class SOAM:
         self._cell_n = int(meta["cell_n"])
         hb = meta.get("has_boundary")
         self.has_boundary = None if hb is None else bool(hb)
-        if meta.get("r_min_override") is not None:
-            self.r_min_override = float(meta["r_min_override"])
-        elif hasattr(self, "r_min_override"):
-            del self.r_min_override
+        for key in ("r_min_override", "lift_override"):
+            if meta.get(key) is not None:
+                setattr(self, key, float(meta[key]))
+            elif hasattr(self, key):
+                delattr(self, key)
         if hasattr(self, "_rng_"):
             del self._rng_
         if meta.get("rng") is not None:

@@ -200,6 +200,14 @@ class SOAMParams:
                               "network starts: it applies only if its first signals come with "
                               "normals, and on such a network a new value weighs the next "
                               "signals (0 = off).", live=False)
+    lift_per_floor: float = _num(0.8, 0.0, 100.0, "c_λ",
+                                 "Finite samples with the lift on (mesh vertices, clouds with "
+                                 "normals): λ_n is raised to c_λ times the median resolution "
+                                 "floor (r_min_local times the local spacing, at most R/2), so "
+                                 "that a network held at the floor still goes round a tube "
+                                 "however thin, whose lifted circumference is at least 2π λ_n "
+                                 "(0.8: five units). Never lowered; 0 = λ_n as given.",
+                                 live=False)
     normal_scale: float = _num(3.0, 0.0, 100.0, "s_n",
                                "Inputs with normals: the normals that signals carry are the "
                                "given (or estimated) ones averaged with a Gaussian of this "
@@ -360,14 +368,15 @@ PRESETS: dict[str, SOAMParams] = {
                         sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
                         normal_scale=0.0,
                         hole_loop=0, cloud_normals="none",
-                        vertex_jitter=0.0, recovery_wait=0, eta_stable_on="stable"),
+                        vertex_jitter=0.0, recovery_wait=0, eta_stable_on="stable",
+                        lift_per_floor=0.0),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
                         r_min_local=0.0, normal_spread=0.0, hole_loop=0,
                         cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0,
-                        recovery_wait=0, eta_stable_on="stable"),
+                        recovery_wait=0, eta_stable_on="stable", lift_per_floor=0.0),
 }
 
 

@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 
 from . import _kernels as K
-from .model import SOAM
+from .model import SOAM, floor_lift
 from .params import SOAMParams
 from .snapshot import Snapshot
 from .sources import Source
@@ -40,6 +40,7 @@ def make_model(source: Source, params: SOAMParams | None = None, *, seed=0,
     m.has_boundary = bool(source.has_boundary if has_boundary is None else has_boundary)
     if p.r_min_spacing > 0 and source.spacing:
         m.r_min_override = min(p.r_min_spacing * source.spacing, 0.5 * p.R)
+    m.lift_override = floor_lift(source, p)
     return m
 
 
@@ -62,6 +63,8 @@ class RunResult:
     history: list = field(default_factory=list)  # (signals, counts(8)) per batch
     diagnosis: dict | None = None
     interrupted: bool = False  # stopped by a signal (Ctrl-C) before the end
+    #: the λ_n the network was lifted with (0: not lifted; see ``lift_per_floor``)
+    normal_lift_used: float = 0.0
 
     @property
     def homeomorphic(self) -> bool | None:
@@ -103,6 +106,7 @@ class RunResult:
             "seconds": round(self.seconds, 3),
             "signals_per_second": round(s.signals / self.seconds) if self.seconds > 0 else None,
             "r_min_used": self.r_min_used,
+            "normal_lift_used": self.normal_lift_used,
             "params": self.params.to_dict(),
             "diagnosis": self.diagnosis,
             "interrupted": self.interrupted,
@@ -275,7 +279,8 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     res = RunResult(source=source, params=params, seed=seed, snapshot=snap, triangles=tris,
                     topology=topo, link_types=lt, verified=verified, converged=converged,
                     first_convergence=model.first_convergence_, seconds=seconds,
-                    r_min_used=model.r_min_, history=history)
+                    r_min_used=model.r_min_, history=history,
+                    normal_lift_used=model.lift_ if model.lifted_ else 0.0)
     if not converged:
         res.diagnosis = diagnose(snap, history, source)
         remedy = remedy_for(res.diagnosis["symptom"], source, params)
@@ -337,7 +342,7 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,
                                     vertex_jitter=0.0 if bare else p.vertex_jitter,
-                                    lift=0.0 if bare else p.normal_lift,
+                                    lift=0.0 if bare else model.lift_,
                                     normal_scale=0.0 if bare else p.normal_scale)
     if bare:
         N = np.zeros_like(N)

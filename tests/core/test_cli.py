@@ -18,7 +18,8 @@ from soam_core.sources import SHAPES
 REPORT_KEYS = {
     "converged", "verified", "signals", "first_convergence", "seconds", "signals_per_second",
     "units", "edges", "triangles", "counts", "euler", "orientable", "components", "genus",
-    "closed", "reference", "homeomorphic", "params", "r_min_used", "diagnosis",
+    "closed", "reference", "homeomorphic", "params", "r_min_used", "normal_lift_used",
+    "diagnosis",
 }
 
 

@@ -751,9 +751,11 @@ def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(da
     (χ = -1 after 10 M signals); with the default wait they refine until they stay regular
     (626,435 signals).  Both with the paper's η_stable rule and settled units that never
     move (η_stable = 0): with DISK winners still too (the default) the seed converges either
-    way, which is not what this test is about."""
+    way, which is not what this test is about.  And with the lift at 6, as it was measured:
+    raised to homer's floor (7.7, ``lift_per_floor``) its runs take other paths."""
     src = load_input(str(data_dir / "homer.ply"))
-    base = preset("default").replace(eta_stable_on="stable", eta_stable=0.0)
+    base = preset("default").replace(eta_stable_on="stable", eta_stable=0.0,
+                                     lift_per_floor=0.0)
     r = run(src, base, seed=0, max_signals=3_000_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
@@ -812,3 +814,73 @@ def test_a_network_saved_before_recovery_wait_goes_on_with_the_rules_it_ran_with
     assert m1.params_.recovery_wait == 50
     assert m1.params_.eta_stable_on == "disk"
     np.testing.assert_array_equal(m1._st["sw"], m._st["sw"])
+
+
+# --- the lift raised to the resolution floor (lift_per_floor) ----------------------------
+
+def test_floor_lift_is_a_share_of_the_median_floor_for_finite_samples_only(data_dir):
+    """λ_n is raised to c_λ × median(min(r_min_local × local spacing, R/2)) for mesh
+    vertices and clouds, never lowered, and left alone for fresh surface points (no floor),
+    without the lift, and in the paper's presets."""
+    from soam_core.model import floor_lift
+
+    p = preset("default")
+    hep = load_input(str(data_dir / "heptoroid.ply"), lfs=False)
+    want = p.lift_per_floor * np.median(np.minimum(p.r_min_local * hep.local_spacing, p.R / 2))
+    assert 7.0 < want < 10.0  # the heptoroid: local spacing 4.25, floor 10.6
+    assert floor_lift(hep, p) == pytest.approx(want)
+    # a cloud with its own normals is raised as the mesh is; one whose normals were
+    # estimated is not (a larger lift would weigh their errors more)
+    cloud = load_input(str(data_dir / "heptoroid.ply"), sampling="cloud", lfs=False)
+    assert cloud.normals_estimated and floor_lift(cloud, p) is None
+    given = PointSetSource(cloud.points, normalise=False, normals=hep.normals)
+    assert given.normals_given and floor_lift(given, p) == pytest.approx(want)
+    assert floor_lift(load_input(str(data_dir / "heptoroid.ply"), sampling="surface", lfs=False), p) is None
+    # a sparse sample's floor is capped at R/2, and so is its lift: 0.8 × 12.5
+    assert floor_lift(load_input(str(data_dir / "knight_sparse.ply"), lfs=False), p) == pytest.approx(10.0)
+    # a dense one keeps λ_n: the floor's share is below it
+    assert floor_lift(load_input(str(data_dir / "bunny.ply"), lfs=False), p) is None
+    for q in (p.replace(lift_per_floor=0.0), p.replace(normal_lift=0.0),
+              p.replace(r_min_local=0.0), preset("paper"), preset("jsoam")):
+        assert floor_lift(hep, q) is None
+    assert preset("paper").lift_per_floor == 0 and preset("jsoam").lift_per_floor == 0
+
+
+def test_a_raised_lift_is_the_networks_own_and_survives_a_saved_state(data_dir):
+    """The network is lifted with the raised λ_n (its units' normal part is λ_n long), the
+    report says which, and a network restored from its state goes on with it."""
+    from soam_core.runner import advance, finish_run, start_run
+
+    src = load_input(str(data_dir / "knight_sparse.ply"))
+    st = start_run(src, preset("default"), seed=0, max_signals=20_000)
+    assert st.model.lift_ == pytest.approx(10.0)
+    advance(st)
+    m = st.model
+    n = int(m._st["cnt"][K.C_HIWATER])
+    alive = m._st["alive"][:n].astype(bool)
+    normal_part = np.linalg.norm(m._st["pos"][:n][alive, 3:], axis=1)
+    # units sit among their signals, whose normal part is 10 long: a little shorter, and
+    # far longer than the 6 they would have unraised (5.2 median there)
+    assert 8.0 < np.median(normal_part) and normal_part.max() <= 10.0 + 1e-9
+    assert finish_run(st).report()["normal_lift_used"] == pytest.approx(10.0)
+    again = SOAM(preset("default")).load_state_dict(m.state_dict())
+    assert again.lift_ == pytest.approx(10.0)
+    # not lifted at all: 0
+    bare = run(load_input(str(data_dir / "knight_sparse.ply")),
+               preset("default").replace(normal_lift=0.0), seed=0, max_signals=5_000)
+    assert bare.report()["normal_lift_used"] == 0.0
+
+
+def test_the_heptoroid_converges_from_its_vertices_with_the_lift_raised_to_its_floor(data_dir):
+    """Its tubes (feature size 2.2) are thinner than its vertex spacing (4.25), so the floor
+    (10.6) keeps edges too long to go round a tube lifted with λ_n = 6 (circumference
+    2π·sqrt(2.2² + 6²) = 40, under four edges): from its vertices it kept singular units in
+    every seed (χ −63 to −38).  Lifted to 0.8 × the floor it converges (seed 0: 1.2 M
+    signals, 798 units)."""
+    src = load_input(str(data_dir / "heptoroid.ply"))
+    r = run(src, preset("default"), seed=0, max_signals=4_000_000)
+    rep = r.report()
+    assert rep["normal_lift_used"] > 8.0
+    assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
+    assert rep["euler"] == -42 and rep["orientable"] is True
+    assert (r.snapshot.states == UnitState.PATCH).all()
