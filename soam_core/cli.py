@@ -96,10 +96,14 @@ class _Interrupts:
     """SIGINT and SIGTERM during a run: the first asks the run to stop after its batch
     (it then saves what it has); later ones are noted and deferred, so no write is cut."""
 
-    def __init__(self, stream=None):
+    def __init__(self, stream=None, *, process: bool = False):
         self.stream = stream or sys.stderr
         self.count = 0
         self._old = {}
+        #: the whole process is this command (``soam ...``): once interrupted it is about
+        #: to exit, and a signal after the save must not kill it with a traceback or
+        #: without its exit status, so the deferring handlers stay until it exits
+        self.process = process
 
     def __call__(self) -> bool:  # the run's stop() test
         return self.count > 0
@@ -121,8 +125,9 @@ class _Interrupts:
         return self
 
     def __exit__(self, *exc):
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
+        if not (self.process and self.count):
+            for sig, old in self._old.items():
+                signal.signal(sig, old)
         self._old = {}
         return False
 
@@ -207,7 +212,7 @@ def cmd_run(args) -> int:
             saved[0] = st.signals
 
     progress = _Progress()
-    with _Interrupts() as interrupts:
+    with _Interrupts(process=getattr(args, "whole_process", False)) as interrupts:
         try:
             advance(state, progress=progress, stop=interrupts, after_batch=checkpoint)
         finally:
@@ -417,7 +422,7 @@ def cmd_track(args) -> int:
 
     progress = _TrackProgress(len(source))
     first = DEFAULT_MAX_SIGNALS if args.first_frame_signals is None else args.first_frame_signals
-    with _Interrupts() as interrupts:
+    with _Interrupts(process=getattr(args, "whole_process", False)) as interrupts:
         try:
             res = track(source, params, seed=args.seed, signals_per_frame=args.signals_per_frame,
                         first_frame_signals=first, reaper=args.reaper, follow=args.follow,
@@ -582,6 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.whole_process = argv is None  # the console command itself, not a caller's argv
     if not getattr(args, "command", None):
         parser.print_help()
         return EXIT_BAD_INPUT

@@ -267,3 +267,33 @@ def test_signals_while_saving_are_deferred(tmp_path, capsys):
     assert os.listdir(tmp_path) == ["r.json"]
     err = capsys.readouterr().err
     assert "stopping after this batch" in err and "still saving" in err
+
+
+def test_a_signal_after_the_save_does_not_kill_an_interrupted_command(capsys):
+    """The console command (``process=True``), once interrupted, keeps deferring signals
+    after its guard: a second Ctrl-C that lands after the save, on the way out, is counted
+    instead of raising KeyboardInterrupt past main() (which killed the process by SIGINT,
+    status -2, instead of exiting 130).  Not interrupted, or called in-process, it gives the
+    old handlers back."""
+    from soam_core.cli import _Interrupts
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with _Interrupts(process=True):
+            pass
+        assert signal.getsignal(signal.SIGINT) is before[signal.SIGINT]
+        with _Interrupts(process=True) as stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.01)
+        assert stop.count == 1
+        os.kill(os.getpid(), signal.SIGINT)  # after the guard: no KeyboardInterrupt
+        time.sleep(0.01)
+        assert stop.count == 2
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)
+    with _Interrupts() as stop:
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+    assert signal.getsignal(signal.SIGTERM) is before[signal.SIGTERM]
+    capsys.readouterr()
