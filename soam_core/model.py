@@ -26,7 +26,6 @@ def _pow2(n: int) -> int:
     return 1 << max(4, int(n - 1).bit_length())
 
 
-
 def floor_lift(source, p: SOAMParams) -> float | None:
     """The λ_n that ``p`` asks for on ``source`` when that is more than ``normal_lift``,
     else None: for a finite sample with known normals (mesh vertices, a cloud that came
