@@ -406,7 +406,7 @@ class SOAM:
     def lift_(self) -> float:
         """The λ_n in force: the parameter, or the value raised to the sample's
         resolution floor (:func:`floor_lift`), whichever is larger."""
-        p = self._p if hasattr(self, "_p") else self.params_
+        p = self.params_
         raised = getattr(self, "lift_override", None)
         return float(max(p.normal_lift, raised)) if raised and p.normal_lift > 0 \
             else p.normal_lift

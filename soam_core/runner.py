@@ -168,11 +168,9 @@ def _unreliable_normals(snapshot: Snapshot, mask: np.ndarray, source) -> dict | 
     if not getattr(source, "normals_estimated", False) or not mask.any() \
             or not callable(getattr(source, "fit_flatness", None)):
         return None  # not a cloud of its own points (a tracked sequence's frames change)
-    from scipy.spatial import cKDTree
-
     d = source.ambient_dim
     k = min(3, source.n_points)
-    nn = cKDTree(source.points).query(snapshot.positions[:, :d], k=k)[1].reshape(len(mask), k)
+    nn = source.tree.query(snapshot.positions[:, :d], k=k)[1].reshape(len(mask), k)
     at = (source.fit_flatness() > UNRELIABLE_FIT)[nn].any(axis=1)
     share, base = float(at[mask].mean()), float(at.mean())
     if share < UNRELIABLE_SHARE or share < 1.5 * base:

@@ -160,7 +160,9 @@ class PointSetSource(Source):
         # one k-NN query gives the median spacing, the local spacing and the
         # neighbours the tangent frames are fitted to
         k = min(9, self.n_points)
-        d, nn = cKDTree(self.points).query(self.points, k=k, workers=-1)
+        #: the k-d tree of ``points``, built once for every neighbour query on them
+        self.tree = cKDTree(self.points)
+        d, nn = self.tree.query(self.points, k=k, workers=-1)
         self.spacing = _median_nn(d)
         #: per point: radius of the ball holding its 6 nearest other samples
         self.local_spacing = np.ascontiguousarray(d[:, min(7, self.n_points) - 1])
@@ -296,7 +298,7 @@ class PointSetSource(Source):
         todo = np.flatnonzero(self._max_gap(vec, Q) >= gap)
         if not len(todo):
             return vec
-        nn = cKDTree(self.points).query(self.points[todo], k=sizes[-1] + 1, workers=-1)[1]
+        nn = self.tree.query(self.points[todo], k=sizes[-1] + 1, workers=-1)[1]
         for k in sizes:
             Qk = self.points[nn[:, 1:k + 1]] - self.points[todo, None, :]
             vk = self._scatter_eig(Qk)[1]
@@ -446,8 +448,7 @@ class PointSetSource(Source):
             return rows, cols
         size = np.bincount(lab)
         small = np.flatnonzero(lab != np.argmax(size))
-        tree = cKDTree(self.points)
-        d, j = tree.query(self.points[small], k=min(33, n), workers=-1)
+        d, j = self.tree.query(self.points[small], k=min(33, n), workers=-1)
         out = lab[j] != lab[small][:, None]
         first = np.where(out.any(1), out.argmax(1), -1)
         has = first >= 0
