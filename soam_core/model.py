@@ -413,14 +413,23 @@ class SOAM:
 
     def _lift(self, X: np.ndarray, N):
         """``(X, N)`` in position-and-normal space when ``normal_lift`` is on:
-        each signal x with unit normal n becomes (x, λ_n n), and its normal
-        (n, 0), so the normal test still sees the surface normal."""
+        each signal x with normal n becomes (x, λ_n n), and its normal (n / |n|, 0),
+        so the normal test still sees the surface normal.  With ``lift_blend`` =
+        "chord" a normal shorter than 1 (a blend of its corners' unit normals) is
+        lifted at its length, and a longer one made unit; with "unit" all are made
+        unit first."""
         if N is None:
             n = np.zeros_like(X)
         else:
             ln = np.linalg.norm(N, axis=1, keepdims=True)
             n = np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
-        return (np.ascontiguousarray(np.hstack([X, self.lift_ * n])),
+        if N is not None and self.params_.lift_blend == "chord":
+            # a blend of unit normals lifted as it is (length at most 1): a triangle's
+            # signals then lie on the flat triangle of its lifted corners
+            up = n * np.minimum(ln, 1.0)
+        else:
+            up = n
+        return (np.ascontiguousarray(np.hstack([X, self.lift_ * up])),
                 np.ascontiguousarray(np.hstack([n, np.zeros_like(n)])))
 
     def _feed(self, X: np.ndarray, L, stop_on_convergence: bool, S=None, N=None) -> int:
@@ -562,6 +571,8 @@ class SOAM:
             p = p.replace(recovery_wait=0)
         if "eta_stable_on" not in meta["params"]:  # saved before the option: the paper's
             p = p.replace(eta_stable_on="stable")  # rule, the one it ran with
+        if "lift_blend" not in meta["params"]:  # saved before the option: blends were
+            p = p.replace(lift_blend="unit")    # made unit, and it goes on so
         self.params = p
         self._p = p
         fr = meta.get("frame")

@@ -22,6 +22,7 @@ THRESHOLD_RECOVERY = ("regular", "disk")
 ETA_STABLE_ON = ("stable", "disk")
 SAMPLE_WEIGHTS = ("area", "uniform")
 CLOUD_NORMALS = ("estimate", "none")
+LIFT_BLENDS = ("chord", "unit")
 
 
 class ParameterError(ValueError):
@@ -208,6 +209,19 @@ class SOAMParams:
                                  "however thin, whose lifted circumference is at least 2π λ_n "
                                  "(0.8: five units). Never lowered; 0 = λ_n as given.",
                                  live=False)
+    lift_blend: str = _choice("chord", LIFT_BLENDS,
+                              "With the lift on: how a signal whose normal is a blend of its "
+                              "corners' (a point inside a mesh triangle or a vertex's dual "
+                              "cell) is lifted. 'chord': the blend as it is, shorter than 1 "
+                              "where the corners' normals differ, so each triangle lifts to "
+                              "the flat triangle of its lifted corners (x_i, λ_n n_i): the "
+                              "lifted mesh is the polyhedral surface the area weights "
+                              "measure, homeomorphic to the mesh. 'unit': the blend made "
+                              "unit first, which bends a triangle whose corners' normals "
+                              "nearly oppose into a lifted sheet far larger than its weight "
+                              "and, as the blend nears zero, tears it (a thin part one "
+                              "triangle across; the behaviour before session 15).",
+                              live=False)
     normal_scale: float = _num(3.0, 0.0, 100.0, "s_n",
                                "Inputs with normals: the normals that signals carry are the "
                                "given (or estimated) ones averaged with a Gaussian of this "
