@@ -414,19 +414,19 @@ class SOAM:
     def _lift(self, X: np.ndarray, N):
         """``(X, N)`` in position-and-normal space when ``normal_lift`` is on:
         each signal x with normal n becomes (x, λ_n n), and its normal (n / |n|, 0),
-        so the normal test still sees the surface normal.  With ``lift_blend`` =
-        "chord" a normal shorter than 1 (a blend of its corners' unit normals) is
-        lifted at its length, and a longer one made unit; with "unit" all are made
-        unit first."""
+        so the normal test still sees the surface normal.  A normal shorter than 1
+        (a blend of its corners' unit normals) is lifted at its length to the power
+        ``lift_blend`` (1: as it is; 0: made unit), a longer one made unit."""
         if N is None:
             n = np.zeros_like(X)
         else:
             ln = np.linalg.norm(N, axis=1, keepdims=True)
             n = np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
-        if N is not None and self.params_.lift_blend == "chord":
-            # a blend of unit normals lifted as it is (length at most 1): a triangle's
-            # signals then lie on the flat triangle of its lifted corners
-            up = n * np.minimum(ln, 1.0)
+        g = self.params_.lift_blend
+        if N is not None and g > 0:
+            # a blend of unit normals, shorter than 1 where they differ, keeps some of
+            # its length: the lifted surface stays in one piece where the blend nears 0
+            up = n * np.minimum(ln, 1.0) ** g
         else:
             up = n
         return (np.ascontiguousarray(np.hstack([X, self.lift_ * up])),
@@ -572,7 +572,7 @@ class SOAM:
         if "eta_stable_on" not in meta["params"]:  # saved before the option: the paper's
             p = p.replace(eta_stable_on="stable")  # rule, the one it ran with
         if "lift_blend" not in meta["params"]:  # saved before the option: blends were
-            p = p.replace(lift_blend="unit")    # made unit, and it goes on so
+            p = p.replace(lift_blend=0.0)       # made unit, and it goes on so
         self.params = p
         self._p = p
         fr = meta.get("frame")

@@ -22,7 +22,6 @@ THRESHOLD_RECOVERY = ("regular", "disk")
 ETA_STABLE_ON = ("stable", "disk")
 SAMPLE_WEIGHTS = ("area", "uniform")
 CLOUD_NORMALS = ("estimate", "none")
-LIFT_BLENDS = ("chord", "unit")
 
 
 class ParameterError(ValueError):
@@ -209,19 +208,19 @@ class SOAMParams:
                                  "however thin, whose lifted circumference is at least 2π λ_n "
                                  "(0.8: five units). Never lowered; 0 = λ_n as given.",
                                  live=False)
-    lift_blend: str = _choice("chord", LIFT_BLENDS,
-                              "With the lift on: how a signal whose normal is a blend of its "
-                              "corners' (a point inside a mesh triangle or a vertex's dual "
-                              "cell) is lifted. 'chord': the blend as it is, shorter than 1 "
-                              "where the corners' normals differ, so each triangle lifts to "
-                              "the flat triangle of its lifted corners (x_i, λ_n n_i): the "
-                              "lifted mesh is the polyhedral surface the area weights "
-                              "measure, homeomorphic to the mesh. 'unit': the blend made "
-                              "unit first, which bends a triangle whose corners' normals "
-                              "nearly oppose into a lifted sheet far larger than its weight "
-                              "and, as the blend nears zero, tears it (a thin part one "
-                              "triangle across; the behaviour before session 15).",
-                              live=False)
+    lift_blend: float = _num(0.5, 0.0, 1.0, "γ_b",
+                             "With the lift on: a signal inside a triangle (fresh surface "
+                             "points, a vertex's dual cell) carries the blend N of its "
+                             "corners' unit normals, shorter than 1 where they differ, and "
+                             "is lifted to (x, λ_n |N|^γ_b N/|N|).  Any γ_b > 0 keeps the "
+                             "lifted surface in one piece; at 0 (the blend made unit, as "
+                             "before session 15) it tears where the corners' normals "
+                             "nearly oppose (a thin part one triangle across): the unit "
+                             "blend jumps from n to -n there.  1 lifts each triangle flat "
+                             "(the surface the area weights measure); 0.5, the default, "
+                             "keeps it nearer the unit sphere of normals.  Unit normals "
+                             "(a vertex, a cloud's fitted disk) are lifted as they are.",
+                             live=False)
     normal_scale: float = _num(3.0, 0.0, 100.0, "s_n",
                                "Inputs with normals: the normals that signals carry are the "
                                "given (or estimated) ones averaged with a Gaussian of this "

@@ -42,6 +42,7 @@ _SLIDER = {
     "noise": (0.0, 10.0, False),
     "normal_lift": (0.0, 20.0, False),
     "lift_per_floor": (0.0, 3.0, False),
+    "lift_blend": (0.0, 1.0, False),
     "normal_spread": (0.0, 1.0, False),
     "r_min_local": (0.0, 10.0, False),
     "recovery_wait": (0, 500, False),

@@ -884,3 +884,24 @@ def test_the_heptoroid_converges_from_its_vertices_with_the_lift_raised_to_its_f
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
     assert rep["euler"] == -42 and rep["orientable"] is True
     assert (r.snapshot.states == UnitState.PATCH).all()
+
+
+def test_the_cow_converges_on_surface_points_once_blended_normals_keep_their_length(data_dir):
+    """The cow's tail, horns and ears are thin parts a few triangles across, where
+    corners' normals differ by up to 180°.  A signal there carries the blend of its
+    triangle's corner normals.  Made unit before the lift (``lift_blend`` = 0, as before
+    session 15) the lifted surface tears where the blend nears zero and bends each such
+    triangle into a sheet far larger than the area it is drawn by: the cow keeps holes and
+    singular units (χ = -7 after 10 M signals, seed 0; none of seeds 0-5 converged).  With
+    the blend's length kept (to the power 0.5, the default) it converges (seed 1:
+    4.1 M signals, 676 units)."""
+    src = load_input(str(data_dir / "cow.ply"), sampling="surface")
+    assert src.reference.euler == 0
+    r = run(src, preset("default"), seed=1, max_signals=5_000_000)
+    rep = r.report()
+    assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
+    assert rep["euler"] == 0 and rep["orientable"] is True
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    unit = run(src, preset("default").replace(lift_blend=0.0), seed=1,
+               max_signals=5_000_000).report()
+    assert not unit["converged"] and unit["homeomorphic"] is not True

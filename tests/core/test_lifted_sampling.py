@@ -193,3 +193,63 @@ def test_feed_passes_the_lift_and_the_scale_and_the_presets_keep_neither():
         feed(SOAM(preset(name), random_state=0), spy, 200, np.random.default_rng(0))
     assert asked == {"default": (6.0, 3.0), "paper": (0.0, 0.0), "jsoam": (0.0, 0.0)}
     assert PRESETS["paper"].normal_scale == 0.0 == PRESETS["jsoam"].normal_scale
+
+
+def _octahedron():
+    V = np.array([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)], float)
+    F = []
+    for sx, a in ((1, 0), (-1, 1)):
+        for sy, b in ((1, 2), (-1, 3)):
+            for sz, c in ((1, 4), (-1, 5)):
+                F.append((a, b, c) if sx * sy * sz > 0 else (a, c, b))  # outward
+    return V, np.array(F)
+
+
+@pytest.mark.parametrize("power", [1.0, 0.5, 0.0])
+def test_a_triangles_signals_lift_onto_its_lifted_corners_flat_triangle_or_near_it(power):
+    """On an octahedron the corners' normals are 90° apart, so a face's blended normal
+    is as short as 1/√3 at its centre.  Lifted at its length (``lift_blend`` = 1) every
+    signal lies on the flat triangle of its face's lifted corners (x_i, λ n_i), the
+    surface whose areas weigh the draws; at the default 0.5 and made unit (0), signals
+    bulge off it, at a face's centre by λ (3^-1/4 - 1/√3) = 1.1 and λ (1 - 1/√3) = 2.5
+    working units."""
+    V, F = _octahedron()
+    src = MeshSource(V, F, name="octahedron", sampling="surface")
+    assert np.allclose(np.abs(src.normals).max(1), 1.0)  # the corners' normals: the axes
+    lam = 6.0
+    X, _, _, N = src.sample_full(4000, np.random.default_rng(1), weighted=True, lift=lam)
+    m = SOAM(preset("default").replace(normal_lift=lam, lift_blend=power))
+    Y, NX = m._lift(X, N)
+    np.testing.assert_allclose(Y[:, :3], X)
+    np.testing.assert_allclose(np.linalg.norm(NX[:, :3], axis=1), 1.0)  # the test's normal
+    # each signal's face and barycentric weights, from its position alone
+    P = src.points
+    off = np.full(len(X), np.nan)
+    for f in F:
+        A = np.vstack([P[f].T, np.ones(3)])  # x = w0 p0 + w1 p1 + w2 p2, w0 + w1 + w2 = 1
+        w = np.linalg.lstsq(A, np.vstack([X.T, np.ones(len(X))]), rcond=None)[0].T
+        on = (w > -1e-9).all(1) & (np.abs(w @ P[f] - X).max(1) < 1e-6)
+        blend = w[on] @ src.normals[f]
+        flat = lam * blend  # the flat lifted triangle at that point
+        off[on] = np.linalg.norm(Y[on, 3:] - flat, axis=1)
+        # the lifted normal part is the blend's direction, at its length to the power
+        ln = np.linalg.norm(blend, axis=1)
+        np.testing.assert_allclose(np.linalg.norm(Y[on, 3:], axis=1), lam * ln ** power)
+    assert not np.isnan(off).any()
+    if power == 1.0:
+        assert off.max() < 1e-9
+    else:
+        centre = lam * ((3 ** -0.5) ** power - 3 ** -0.5)
+        assert np.median(off) > 0.4 * centre and off.max() == pytest.approx(centre, abs=0.15)
+
+
+def test_the_lift_keeps_unit_normals_and_only_shortens_blends():
+    m = SOAM(preset("default"))
+    assert m.params_.lift_blend == 0.5 and m.params_.normal_lift == 6.0
+    N = np.array([[0.0, 0.0, 1.0], [0.64, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 0.0]])
+    Y, NX = m._lift(np.zeros((4, 3)), N)
+    np.testing.assert_allclose(Y[:, 3:], [[0, 0, 6.0], [4.8, 0, 0], [0, 6.0, 0], [0, 0, 0]])
+    np.testing.assert_allclose(NX[:, :3], [[0, 0, 1], [1, 0, 0], [0, 1, 0], [0, 0, 0]])
+    for g, short in ((1.0, 0.64 * 6), (0.0, 6.0)):
+        u = SOAM(preset("default").replace(lift_blend=g))._lift(np.zeros((4, 3)), N)[0]
+        np.testing.assert_allclose(u[:, 3:], [[0, 0, 6.0], [short, 0, 0], [0, 6.0, 0], [0, 0, 0]])
