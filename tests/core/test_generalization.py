@@ -781,15 +781,18 @@ def test_settled_units_that_drift_close_a_hole_that_frozen_ones_keep(data_dir, n
     With the default η_stable (the paper's ratio to η_b) they drift, and both converge
     homeomorphic (about 229,000 and 42,000 signals).  (Boat's cloud at seed 0 was this
     case until its normals' fits closed their gaps: now it fails either way there, and
-    converges either way at seeds 1, 2, 3, 5 and 6.)"""
+    converges either way at seeds 1, 2, 3, 5 and 6.)  With blended normals made unit in the
+    lift, as it was measured: keeping part of their length (``lift_blend``, the default
+    since) the sword's seed 0 converges either way."""
     src = load_input(str(data_dir / f"{name}.ply"), sampling=sampling)
     ref = src.reference
-    r = run(src, preset("default"), seed=seed, max_signals=1_500_000)
+    base = preset("default").replace(lift_blend=0.0)
+    r = run(src, base, seed=seed, max_signals=1_500_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
     assert (rep["euler"], rep["orientable"]) == (ref.euler, ref.orientable)
     assert (r.snapshot.states == UnitState.PATCH).all()
-    r0 = run(src, preset("default").replace(eta_stable=0.0), seed=seed, max_signals=1_500_000)
+    r0 = run(src, base.replace(eta_stable=0.0), seed=seed, max_signals=1_500_000)
     assert not r0.report()["converged"]
 
 
