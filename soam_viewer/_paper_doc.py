@@ -314,11 +314,11 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         if st["R"] == 25 and st["sampling"] == "surface":
             w("**Where we differ.** The default preset on surface samples, which converges the "
-              "heptoroid in all six seeds of the development benchmark (1,121–1,159 units, "
-              "1.7–2.2 M signals, session 12; README, *Thresholds wait to recover*). From its "
+              "heptoroid in all six seeds of the development benchmark (1,114–1,148 units, "
+              "1.3–2.4 M signals, session 15; README, *Thresholds wait to recover*). From its "
               "vertices (the default sampling) it converges in all six seeds too since session "
-              "14, with 791–814 units after 0.70–1.48 M signals (README, *The lift keeps up with "
-              "the floor*; `docs/dev_meshes_table.md`). "
+              "14, with 793–818 units after 0.78–1.67 M signals (session 15; README, *The lift "
+              "keeps up with the floor*; `docs/dev_meshes_table.md`). "
               f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
               "settings (R = 25 is the coarsest spacing; the floor `r_min_local` and the "
               "competition in position-and-normal space stop refinement early; with R = 12, "
