@@ -253,3 +253,18 @@ def test_the_lift_keeps_unit_normals_and_only_shortens_blends():
     for g, short in ((1.0, 0.64 * 6), (0.0, 6.0)):
         u = SOAM(preset("default").replace(lift_blend=g))._lift(np.zeros((4, 3)), N)[0]
         np.testing.assert_allclose(u[:, 3:], [[0, 0, 6.0], [short, 0, 0], [0, 6.0, 0], [0, 0, 0]])
+
+
+def test_a_network_saved_before_lift_blend_goes_on_lifting_unit_blends():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(5000, 3))
+    X /= np.linalg.norm(X, axis=1, keepdims=True)
+    m = SOAM(preset("default"), random_state=0)
+    m.partial_fit(X * 50, normals=X)
+    state = m.state_dict()
+    assert state["meta"]["params"]["lift_blend"] == 0.5
+    old = dict(state, meta=dict(state["meta"], params={
+        k: v for k, v in state["meta"]["params"].items() if k != "lift_blend"}))
+    restored = SOAM().load_state_dict(old)
+    assert restored.params_.lift_blend == 0.0
+    assert SOAM().load_state_dict(state).params_.lift_blend == 0.5
