@@ -114,3 +114,10 @@ def octahedron_edges():
     eq = [1, 2, 3, 4]
     return ([(eq[k], eq[(k + 1) % 4]) for k in range(4)] + [(0, v) for v in eq]
             + [(5, v) for v in eq])
+
+
+def octahedron_faces():
+    """The 8 triangles over :func:`octahedron_positions`, wound outwards."""
+    eq = [1, 2, 3, 4]
+    return np.array([(0, eq[k], eq[(k + 1) % 4]) for k in range(4)]
+                    + [(5, eq[(k + 1) % 4], eq[k]) for k in range(4)])

@@ -15,6 +15,8 @@ from soam_core.params import PRESETS, preset
 from soam_core.runner import feed
 from soam_core.sources import MeshSource, PointSetSource
 
+from netfix import octahedron_faces, octahedron_positions
+
 
 def _angle(a, b):
     return np.degrees(np.arccos(np.clip((a * b).sum(1), -1.0, 1.0)))
@@ -195,16 +197,6 @@ def test_feed_passes_the_lift_and_the_scale_and_the_presets_keep_neither():
     assert PRESETS["paper"].normal_scale == 0.0 == PRESETS["jsoam"].normal_scale
 
 
-def _octahedron():
-    V = np.array([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)], float)
-    F = []
-    for sx, a in ((1, 0), (-1, 1)):
-        for sy, b in ((1, 2), (-1, 3)):
-            for sz, c in ((1, 4), (-1, 5)):
-                F.append((a, b, c) if sx * sy * sz > 0 else (a, c, b))  # outward
-    return V, np.array(F)
-
-
 @pytest.mark.parametrize("power", [1.0, 0.5, 0.0])
 def test_a_triangles_signals_lift_onto_its_lifted_corners_flat_triangle_or_near_it(power):
     """On an octahedron the corners' normals are 90° apart, so a face's blended normal
@@ -213,7 +205,7 @@ def test_a_triangles_signals_lift_onto_its_lifted_corners_flat_triangle_or_near_
     surface whose areas weigh the draws; at the default 0.5 and made unit (0), signals
     bulge off it, at a face's centre by λ (3^-1/4 - 1/√3) = 1.1 and λ (1 - 1/√3) = 2.5
     working units."""
-    V, F = _octahedron()
+    V, F = octahedron_positions(r=1.0), octahedron_faces()
     src = MeshSource(V, F, name="octahedron", sampling="surface")
     assert np.allclose(np.abs(src.normals).max(1), 1.0)  # the corners' normals: the axes
     lam = 6.0
