@@ -75,7 +75,9 @@ I_HOLE_WINS = 14  # a unit on a hole's rim for more wins than this refines (0 = 
 I_RIM_N = 15  # units flagged in ``rim`` (on a short boundary loop: a hole, not a border)
 I_REC_WAIT = 16  # a threshold recovers only after this many wins in a row not singular
 I_STILL_DISK = 17  # 1: DISK winners move at eta_stable and leave their neighbours (0 on curves)
-N_IP = 18
+I_QUAD_FLIP = 18  # 1: a quad's two diagonals are settled by the Delaunay angle test (surfaces)
+I_BRIDGE = 19  # a new edge with at most one triangle at a disk: 0 added, 1 refused if both ends, 2 one end
+N_IP = 20
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
 C_NALIVE = 0
@@ -608,6 +610,26 @@ def _reap(tick, limit, pos, alive, state, counts, last_win, nbr, age, deg, head,
             _delete_unit(u, alive, state, counts, deg, head, nxt, prv, bucket, free, cnt)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _faces_less_than_pi(pos, b, s, p, q, d):
+    """Whether the angles b-p-s and b-q-s sum to less than pi: then b-s, not p-q, is
+    the Delaunay diagonal of the quad b, p, s, q (the two sum to 2 pi in a plane)."""
+    ang = 0.0
+    for w in (p, q):
+        e1 = 0.0
+        e2 = 0.0
+        e12 = 0.0
+        for i in range(d):
+            u1 = pos[b, i] - pos[w, i]
+            u2 = pos[s, i] - pos[w, i]
+            e1 += u1 * u1
+            e2 += u2 * u2
+            e12 += u1 * u2
+        c = e12 / np.sqrt(e1 * e2 + 1e-300)
+        ang += np.arccos(min(1.0, max(-1.0, c)))
+    return ang < np.pi
+
+
 # =============================================================================== step
 @njit(cache=True, nogil=True)
 def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_win, alive, counts,
@@ -679,6 +701,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     hole_wins = ip[I_HOLE_WINS]
     rec_wait = ip[I_REC_WAIT]
     still_disk = ip[I_STILL_DISK]
+    qflip = ip[I_QUAD_FLIP] if dim == 2 else 0
+    bridge = ip[I_BRIDGE] if dim == 2 else 0
     hole_sp = fp[F_HOLE_SPACING]
     rim_n = ip[I_RIM_N] if bstable != 0 else 0
     use_nrm = fp[F_NCOS]
@@ -713,13 +737,51 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         a = deg[b] - 1
         while a >= 0 and nbr[b, a] != s:
             a -= 1
-        if a >= 0:
+        exists = a >= 0
+        if exists:
             age[b, a] = 0
             c = 0
             while nbr[s, c] != b:
                 c += 1
             age[s, c] = 0
-        else:
+        add_bs = not exists
+        if (qflip != 0 or bridge != 0) and (not exists or sb_old != PATCH):
+            # the neighbours b and s share: p0, q0 (the first two) and how many
+            p0 = -1
+            q0 = -1
+            nc = 0
+            for a in range(deg[b]):
+                j = nbr[b, a]
+                if j != s and _slot(nbr, deg, s, j) >= 0:
+                    if nc == 0:
+                        p0 = j
+                    elif nc == 1:
+                        q0 = j
+                    nc += 1
+            if bridge != 0 and nc <= 1 and not exists:
+                # 3.2 a bridge: an edge with at most one triangle, at a unit whose link
+                # is already a disk, can only break that disk (1: refused when both ends'
+                # links are disks; 2: when one is and the other end is not new)
+                db = state[b] == DISK or state[b] == PATCH
+                ds = state[s] == DISK or state[s] == PATCH
+                if (db and ds) or (bridge == 2 and ((db and state[s] > HABITUATED)
+                                                    or (ds and state[b] > HABITUATED))):
+                    add_bs = False
+            if qflip != 0 and nc == 2 and _slot(nbr, deg, p0, q0) >= 0:
+                # 3.3 a quad flip: b-s and p0-q0 are the two diagonals of one quad (a K4:
+                # no disk for any of the four).  Keep the Delaunay one: b-s when the
+                # angles it faces at p0 and q0 sum to less than pi.  A unit is not left
+                # with 3 neighbours (a tetrahedron's corner: singular, spec §5).
+                if _faces_less_than_pi(pos, b, s, p0, q0, d):
+                    if deg[p0] >= 5 and deg[q0] >= 5:
+                        _remove_edge(nbr, age, deg, p0, q0, lt)
+                    else:
+                        add_bs = False
+                elif not exists:
+                    add_bs = False
+                elif deg[b] >= 5 and deg[s] >= 5:
+                    _remove_edge(nbr, age, deg, b, s, lt)
+        if add_bs:
             _add_edge(nbr, age, deg, b, s, lt)
         if t >= 0:
             # 3.1 face completion on witness (lab-code option, spec §3.1)
@@ -897,6 +959,23 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
         nst = counts[PATCH]
         if bstable != 0:
             nst += counts[BOUNDARY]
+        if nst == cnt[C_NALIVE] and rim_n == 0 and cnt[C_STABLESINCE] < 0:
+            # every stored state says stable: check every link from scratch, since an
+            # edge that left a unit that did not win since (aged at a neighbour, a quad
+            # flip) is not in its stored state; such a unit is demoted, as it would be at
+            # its next win, and the network runs on
+            for u in range(cnt[C_HIWATER]):
+                if alive[u]:
+                    lk = lt[u]
+                    if lk < 0:
+                        lk = link_type(u, nbr, deg, dim, mark, loc, cnt, degl, parent)
+                        lt[u] = lk
+                    if not (lk == LINK_SPHERE or (bstable != 0 and lk == LINK_HALF_SPHERE
+                                                  and state[u] == BOUNDARY)):
+                        counts[state[u]] -= 1
+                        counts[CONNECTED] += 1
+                        state[u] = CONNECTED
+                        nst -= 1
         if nst == cnt[C_NALIVE] and rim_n == 0:
             if cnt[C_STABLESINCE] < 0:
                 cnt[C_STABLESINCE] = tick

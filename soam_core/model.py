@@ -368,6 +368,8 @@ class SOAM:
         # a curve has no triangles to flip: it keeps the paper's rule (with DISK winners
         # still, two of three helix runs of Fig. 1 stopped with a break the final check caught)
         ip[K.I_STILL_DISK] = 1 if p.eta_stable_on == "disk" and p.dim == 2 else 0
+        ip[K.I_QUAD_FLIP] = 1 if p.quad_flip == "delaunay" and p.dim == 2 else 0
+        ip[K.I_BRIDGE] = {"off": 0, "both": 1, "one": 2}[p.bridge_guard] if p.dim == 2 else 0
 
         return fp, ip
 
@@ -573,6 +575,8 @@ class SOAM:
             p = p.replace(eta_stable_on="stable")  # rule, the one it ran with
         if "lift_blend" not in meta["params"]:  # saved before the option: blends were
             p = p.replace(lift_blend=0.0)       # made unit, and it goes on so
+        if "quad_flip" not in meta["params"]:  # saved before the edge rules: the paper's,
+            p = p.replace(quad_flip="off", bridge_guard="off")  # as it ran
         self.params = p
         self._p = p
         fr = meta.get("frame")

@@ -20,6 +20,8 @@ __all__ = ["SOAMParams", "PRESETS", "preset", "ParameterError", "AGING_EXEMPTION
 AGING_EXEMPTIONS = ("regular", "stable", "none")
 THRESHOLD_RECOVERY = ("regular", "disk")
 ETA_STABLE_ON = ("stable", "disk")
+QUAD_FLIP = ("delaunay", "off")
+BRIDGE_GUARD = ("one", "both", "off")
 SAMPLE_WEIGHTS = ("area", "uniform")
 CLOUD_NORMALS = ("estimate", "none")
 
@@ -170,6 +172,23 @@ class SOAMParams:
                               "recover at every regular win, the paper's rule and the "
                               "paper and jsoam presets'; 25 converges the heptoroid on "
                               "surface points).", integer=True)
+    quad_flip: str = _choice("delaunay", QUAD_FLIP,
+                             "A new edge whose ends already share exactly two neighbours, "
+                             "joined to each other, is the second diagonal of a quad: with "
+                             "both, none of the four units has a disk for a link.  "
+                             "'delaunay' keeps the diagonal whose opposite angles sum to less "
+                             "than π (the refused one is not added, or, if it was there, "
+                             "dropped), as a Delaunay edge flip does; 'off' adds it and leaves "
+                             "aging to settle the quad, the paper's rule (surfaces only).")
+    bridge_guard: str = _choice("one", BRIDGE_GUARD,
+                                "A new edge whose ends share at most one neighbour has at most "
+                                "one triangle; with 'one', it is not added when either end's "
+                                "link is already a disk (DISK or PATCH) and the other end is "
+                                "no longer new (past HABITUATED): it can only break that disk, "
+                                "and its witness lies where another part of the surface comes "
+                                "within the network's spacing.  'both' refuses it only when both "
+                                "ends' links are disks; 'off' adds it, the paper's rule "
+                                "(surfaces only).")
     hole_wins: int = _num(0, 0, 10**6, "T_hole",
                           "A unit that stays on the rim of a hole (CONNECTED, or HALF_DISK / "
                           "BOUNDARY unless boundaries are stable) for more than this many "
@@ -382,14 +401,15 @@ PRESETS: dict[str, SOAMParams] = {
                         normal_scale=0.0,
                         hole_loop=0, cloud_normals="none",
                         vertex_jitter=0.0, recovery_wait=0, eta_stable_on="stable",
-                        lift_per_floor=0.0),
+                        lift_per_floor=0.0, quad_flip="off", bridge_guard="off"),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
                         r_min_local=0.0, normal_spread=0.0, hole_loop=0,
                         cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0,
-                        recovery_wait=0, eta_stable_on="stable", lift_per_floor=0.0),
+                        recovery_wait=0, eta_stable_on="stable", lift_per_floor=0.0,
+                        quad_flip="off", bridge_guard="off"),
 }
 
 

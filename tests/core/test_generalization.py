@@ -240,12 +240,15 @@ def test_diagnosis_names_a_run_that_was_still_refining():
 def test_diagnosis_blames_a_clouds_estimated_normals_where_their_fits_are_not_flat(data_dir):
     """homer's vertices as a bare cloud keep singular units at the gap between its legs and
     its lips, where the estimated normals are off (README): the diagnosis says so and what
-    to give it; its mesh, and the same points with their normals given, get no such line."""
+    to give it; its mesh, and the same points with their normals given, get no such line.
+    (With the edge rules of session 16, quad flips and bridge guards, the cloud converges
+    at seed 0; without them it is the failing run this diagnosis is about.)"""
     from soam_core.sources import PointSetSource
 
     path = str(data_dir / "homer.ply")
     cloud = load_input(path, sampling="cloud")
-    r = run(cloud, SOAMParams(), seed=0, max_signals=1_000_000)
+    r = run(cloud, SOAMParams(quad_flip="off", bridge_guard="off"), seed=0,
+            max_signals=1_000_000)
     assert not r.converged
     d = r.diagnosis
     blame = d["normals_unreliable"]
@@ -752,10 +755,12 @@ def test_recovery_wait_converges_homer_where_recovering_at_every_win_does_not(da
     (626,435 signals).  Both with the paper's η_stable rule and settled units that never
     move (η_stable = 0): with DISK winners still too (the default) the seed converges either
     way, which is not what this test is about.  And with the lift at 6, as it was measured:
-    raised to homer's floor (7.7, ``lift_per_floor``) its runs take other paths."""
+    raised to homer's floor (7.7, ``lift_per_floor``) its runs take other paths.  And with
+    the paper's edge rules (no quad flips, no bridge guard, as measured): with them the
+    seed converges either way."""
     src = load_input(str(data_dir / "homer.ply"))
     base = preset("default").replace(eta_stable_on="stable", eta_stable=0.0,
-                                     lift_per_floor=0.0)
+                                     lift_per_floor=0.0, quad_flip="off", bridge_guard="off")
     r = run(src, base, seed=0, max_signals=3_000_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
@@ -783,10 +788,11 @@ def test_settled_units_that_drift_close_a_hole_that_frozen_ones_keep(data_dir, n
     case until its normals' fits closed their gaps: now it fails either way there, and
     converges either way at seeds 1, 2, 3, 5 and 6.)  With blended normals made unit in the
     lift, as it was measured: keeping part of their length (``lift_blend``, the default
-    since) the sword's seed 0 converges either way."""
+    since) the sword's seed 0 converges either way; and with the paper's edge rules, since
+    with quad flips and the bridge guard (session 16) both converge either way."""
     src = load_input(str(data_dir / f"{name}.ply"), sampling=sampling)
     ref = src.reference
-    base = preset("default").replace(lift_blend=0.0)
+    base = preset("default").replace(lift_blend=0.0, quad_flip="off", bridge_guard="off")
     r = run(src, base, seed=seed, max_signals=1_500_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
@@ -897,14 +903,35 @@ def test_the_cow_converges_on_surface_points_once_blended_normals_keep_their_len
     triangle into a sheet far larger than the area it is drawn by: the cow keeps holes and
     singular units (χ = -7 after 10 M signals, seed 0; none of seeds 0-5 converged).  With
     the blend's length kept (to the power 0.5, the default) it converges (seed 1:
-    4.1 M signals, 676 units)."""
+    4.1 M signals, 676 units).  Both with the paper's edge rules, as measured (with quad
+    flips and the bridge guard of session 16 the cow's seed 1 takes other paths)."""
     src = load_input(str(data_dir / "cow.ply"), sampling="surface")
     assert src.reference.euler == 0
-    r = run(src, preset("default"), seed=1, max_signals=5_000_000)
+    base = preset("default").replace(quad_flip="off", bridge_guard="off")
+    r = run(src, base, seed=1, max_signals=5_000_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
     assert rep["euler"] == 0 and rep["orientable"] is True
     assert (r.snapshot.states == UnitState.PATCH).all()
-    unit = run(src, preset("default").replace(lift_blend=0.0), seed=1,
-               max_signals=5_000_000).report()
+    unit = run(src, base.replace(lift_blend=0.0), seed=1, max_signals=5_000_000).report()
     assert not unit["converged"] and unit["homeomorphic"] is not True
+
+
+def test_the_falcon_converges_from_its_vertices_once_bridges_are_refused(data_dir):
+    """The falcon's thin parts (claws, feathers) lie close beside each other, facing the
+    same way: in position-and-normal space too they come within the network's spacing,
+    and signals there witness edges from one part to the other.  Such an edge shares at
+    most one neighbour of its ends, so no triangle holds it, and at a unit whose link is
+    already a disk it only makes that unit singular.  With the paper's edge rules these
+    units flicker and the falcon never converges (seeds 0-2, all modes: χ -9 from its
+    vertices at 10 M signals, seed 0); with the bridge guard and quad flips (the default)
+    it converges (seed 0: 0.81 M signals, 194 units)."""
+    src = load_input(str(data_dir / "falcon.ply"))
+    r = run(src, preset("default"), seed=0, max_signals=2_000_000)
+    rep = r.report()
+    assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
+    assert rep["euler"] == 2 and rep["orientable"] is True
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    old = run(src, preset("default").replace(quad_flip="off", bridge_guard="off"), seed=0,
+              max_signals=2_000_000).report()
+    assert not old["converged"] and old["homeomorphic"] is not True

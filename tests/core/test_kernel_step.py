@@ -533,21 +533,154 @@ def test_boundary_stable_winner_keeps_its_neighbours_still(bstable):
 
 
 def test_finish_re_evaluates_every_link_from_scratch():
-    """Stored states all PATCH, but one edge of the octahedron removed by hand:
-    the network counts as converged, and only the from-scratch re-check sees that
-    four links are no longer cycles."""
+    """Stored states all PATCH and the network converged; then one edge of the
+    octahedron is removed by hand, with no signal after it: only the from-scratch
+    re-check sees that four links are no longer cycles."""
     from soam_core.runner import finish
     from soam_core.sources import PointSetSource
 
     net = _oct(S.PATCH, S.PATCH)
     st = net.st
-    K._remove_edge(st["nbr"], st["age"], st["deg"], 1, 2, st["lt"])
-    net.signal(net.pos(3))  # 3's link is still a cycle: it stays PATCH
+    net.signal(net.pos(3))
     assert net.m.converged_
+    K._remove_edge(st["nbr"], st["age"], st["deg"], 1, 2, st["lt"])
     res = finish(net.m, PointSetSource(st["pos"][:6], normalise=False), P0)
     assert not res.verified and not res.converged
     lt = res.link_types
     assert list(lt == K.LINK_SPHERE) == [False, False, False, True, True, False]
+
+
+def test_all_stable_stored_states_are_checked_before_the_network_counts_as_converged():
+    """An edge removed at units that have not won since (here by hand; in a run, aged
+    at a neighbour or flipped): when every stored state says PATCH, the kernel checks
+    every link from scratch and demotes the four whose links are no longer cycles,
+    as their next win would, so the run goes on instead of stopping unverified."""
+    net = _oct(S.PATCH, S.PATCH)
+    st = net.st
+    K._remove_edge(st["nbr"], st["age"], st["deg"], 1, 2, st["lt"])
+    net.signal(net.pos(3))  # 3's link is still a cycle: it stays PATCH
+    assert not net.m.converged_ and net.m.first_convergence_ == -1
+    assert [S(net.state(u)) for u in range(6)] == [S.CONNECTED] * 3 + [S.PATCH] * 2 \
+        + [S.CONNECTED]
+    assert net.st["counts"][S.CONNECTED] == 4 and net.st["counts"][S.PATCH] == 2
+    K._add_edge(st["nbr"], st["age"], st["deg"], 1, 2, st["lt"])  # mended: converges
+    net.set_states(S.PATCH)
+    net.signal(net.pos(3))
+    assert net.m.converged_
+
+
+# ------------------------------------------------------------------ edges a disk cannot hold
+def _quad(half_bs, params, extra=True):
+    """p = 2 and q = 3 at (±10, 0, 0) joined by the diagonal p-q; b = 0 and s = 1 at
+    (0, ±half_bs, -3), each joined to p and q.  p and q have three more neighbours
+    each, far off, so that dropping p-q leaves them with four."""
+    P = [[0, half_bs, -3], [0, -half_bs, -3], [10, 0, 0], [-10, 0, 0]]
+    E = [(2, 3), (0, 2), (0, 3), (1, 2), (1, 3)]
+    if extra:
+        for sign, u in ((1, 2), (-1, 3)):
+            for k in range(3):
+                P.append([sign * 40, 15 * (k - 1), 0])
+                E.append((u, len(P) - 1))
+    net = Net(P, E, params=params)
+    net.set_states(S.CONNECTED)
+    return net
+
+
+@pytest.mark.parametrize("half_bs, flip, kept", [
+    (9.0, "delaunay", (0, 1)),    # angles at p and q 2 x 81.5 deg: b-s is Delaunay
+    (11.0, "delaunay", (2, 3)),   # 2 x 93.0 deg: p-q is, and b-s is not added
+    (9.0, "off", None),           # the paper: both diagonals (a K4)
+    (11.0, "off", None),
+])
+def test_a_quad_keeps_its_delaunay_diagonal(half_bs, flip, kept):
+    net = _quad(half_bs, P0.replace(quad_flip=flip, bridge_guard="off"))
+    x = [0, 0.01, -40]  # nearest b, then s (then p and q)
+    net.signal(x)
+    e = set(net.edges())
+    assert {(0, 2), (0, 3), (1, 2), (1, 3)} <= e
+    if kept is None:
+        assert (0, 1) in e and (2, 3) in e
+    else:
+        assert kept in e and ({(0, 1), (2, 3)} - {kept}).isdisjoint(e)
+
+
+def test_a_quad_flip_drops_a_witnessed_diagonal_that_is_not_delaunay():
+    """Both diagonals already there (a K4) and b not stable: its witness of b-s
+    settles the quad for p-q when p-q is the Delaunay one."""
+    net = _quad(11.0, P0.replace(bridge_guard="off"))
+    st = net.st
+    K._add_edge(st["nbr"], st["age"], st["deg"], 0, 1, st["lt"])
+    for u in (0, 1):  # b and s need a fifth neighbour to lose one
+        for k in range(2):
+            K.add_unit(np.array([15.0 * (k - 0.5), 60 * (1 - 2 * u), -3]), 25.0, st["pos"],
+                       st["firing"], st["thr"], st["state"], st["last_win"], st["alive"],
+                       st["counts"], st["deg"], net.m._cell, st["head"], st["nxt"], st["prv"],
+                       st["bucket"], st["free"], st["cnt"], net.m._grid_d)
+            K._add_edge(st["nbr"], st["age"], st["deg"], u, net.n_slots() - 1, st["lt"])
+    net.signal([0, 0.01, -40])
+    e = set(net.edges())
+    assert (2, 3) in e and (0, 1) not in e
+
+
+def test_a_quad_flip_never_leaves_a_unit_with_three_neighbours():
+    net = _quad(9.0, P0.replace(bridge_guard="off"), extra=False)  # p and q: 3 each
+    net.signal([0, 0.01, -40])
+    e = set(net.edges())
+    assert (2, 3) in e and (0, 1) not in e  # neither diagonal given up
+
+
+def _two_sheets(state_top):
+    """Two hexagonal fans 3 apart: centre 0 over ring 1-6 (z = 0) and centre 7 over
+    ring 8-13 (z = 3).  The centres are PATCH (their links 6-cycles); the top one is
+    ``state_top``."""
+    a = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    ring = np.c_[10 * np.cos(a), 10 * np.sin(a), np.zeros(6)]
+    P = np.vstack([[0.0, 0, 0], ring, [0.0, 0, 3], ring + [0, 0, 3]])
+    E = []
+    for c in (0, 7):
+        E += [(c, c + i) for i in range(1, 7)] + [(c + i, c + i % 6 + 1) for i in range(1, 7)]
+    return P, E
+
+
+@pytest.mark.parametrize("guard, top, added", [
+    ("off", S.PATCH, True),
+    ("one", S.PATCH, False),
+    ("both", S.PATCH, False),
+    ("one", S.SINGULAR, False),   # one end's link is a disk, the other is not new
+    ("both", S.SINGULAR, True),
+    ("one", S.HABITUATED, True),  # a new unit still finds its place
+])
+def test_a_bridge_between_two_sheets_is_not_added_at_a_disk(guard, top, added):
+    P, E = _two_sheets(top)
+    net = Net(P, E, params=P0.replace(bridge_guard=guard))
+    st = np.full(14, S.BOUNDARY, dtype=np.int8)
+    st[0] = S.PATCH
+    st[7] = top
+    net.set_states(st)
+    net.signal([0, 0, 1.4])  # nearest 0 (1.4), then 7 (1.6): no neighbour in common
+    assert ((0, 7) in net.edges()) == added
+    assert st[0] == S.PATCH and net.state(7) == top  # the guard itself changes no state
+
+
+def test_the_edge_rules_are_the_defaults_and_not_the_papers_and_old_networks_keep_theirs():
+    from soam_core import SOAM
+    from soam_core.params import preset
+
+    assert (preset("default").quad_flip, preset("default").bridge_guard) == ("delaunay", "one")
+    for name in ("paper", "jsoam"):
+        assert (preset(name).quad_flip, preset(name).bridge_guard) == ("off", "off")
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(3000, 3))
+    m = SOAM(preset("default"), random_state=0)
+    m.partial_fit(50 * X / np.linalg.norm(X, axis=1, keepdims=True))
+    state = m.state_dict()
+    old = dict(state, meta=dict(state["meta"], params={
+        k: v for k, v in state["meta"]["params"].items()
+        if k not in ("quad_flip", "bridge_guard")}))
+    p = SOAM().load_state_dict(old).params_
+    assert (p.quad_flip, p.bridge_guard) == ("off", "off")  # saved before them: as it ran
+    p = SOAM().load_state_dict(state).params_
+    assert (p.quad_flip, p.bridge_guard) == ("delaunay", "one")
 
 
 # ------------------------------------------------------------------ normal-aware competition

@@ -261,14 +261,14 @@ def test_short_boundary_loops_are_the_holes_not_the_border():
 
 def test_a_small_hole_on_an_open_input_keeps_the_run_going_until_it_closes():
     """hemisphere, seed 1: without the rule the run stops on a network with small
-    holes (a disk with holes: three with the defaults, two with the paper's η_stable
-    rule; not homeomorphic); with it (hole_loop = 6, the default) the holes' units
-    refine and the run ends as one disk."""
+    holes (a disk with holes: one with the defaults, two before quad flips and the bridge
+    guard, and with the paper's η_stable rule; not homeomorphic); with it (hole_loop = 6,
+    the default) the holes' units refine and the run ends as one disk."""
     src = make_shape("hemisphere")
     r0 = run(src, SOAMParams(hole_loop=0), seed=1, max_signals=3_000_000)
     assert r0.converged and not r0.homeomorphic
     loops = r0.topology.boundary_loops
-    assert loops >= 3 and r0.topology.euler == 2 - loops  # a disk with loops - 1 holes
+    assert loops >= 2 and r0.topology.euler == 2 - loops  # a disk with loops - 1 holes
     r = run(src, SOAMParams(), seed=1, max_signals=3_000_000)
     assert r.converged and r.homeomorphic, r.verdict()
     assert (r.topology.euler, r.topology.boundary_loops) == (1, 1)

@@ -141,7 +141,10 @@ def test_sparse_and_dense_samples_of_one_surface(data_dir, n_points):
 def test_sparse_cloud_keeps_holes_without_the_jitter(data_dir):
     """The paper's protocol (the samples themselves) on 3,000 of kitten's
     vertices: edges go unwitnessed and the holes never close.  This is what
-    ``sample_jitter`` is for; if it ever converges, the default needs a rethink."""
+    ``sample_jitter`` is for; if it ever converges, the default needs a rethink.  With
+    quad flips and the bridge guard (the defaults since session 16) it keeps its holes
+    too, but grows more slowly (208 units at 3 M signals, 9 % in the last quarter:
+    "refining"); the diagnosis of holes is checked with the paper's edge rules."""
     import trimesh
 
     from soam_core.sources import PointSetSource
@@ -150,6 +153,10 @@ def test_sparse_cloud_keeps_holes_without_the_jitter(data_dir):
     idx = np.random.default_rng(0).choice(len(mesh.vertices), 3000, replace=False)
     src = PointSetSource(mesh.vertices[idx], name="kitten-3000")
     r = run(src, preset("default").replace(sample_jitter=0.0), seed=1, max_signals=3_000_000)
+    assert not r.converged and r.snapshot.counts[UnitState.CONNECTED] > 0
+    r = run(src, preset("default").replace(sample_jitter=0.0, quad_flip="off",
+                                           bridge_guard="off"),
+            seed=1, max_signals=3_000_000)
     assert not r.converged
     assert r.diagnosis["symptom"] == "a"  # persistent connected units: holes
     assert r.snapshot.counts[UnitState.CONNECTED] > 0
@@ -192,13 +199,30 @@ def _groove_box(path, opening_deg):
     return path
 
 
+def test_quad_flips_and_the_bridge_guard_together_settle_the_groove_without_the_lift(tmp_path):
+    """Near the groove's crease the two faces' units trade edges: a witness of the other
+    face adds an edge that no triangle of either face can hold (at most one neighbour in
+    common) or that is the second diagonal of a quad.  Refusing the first at units whose
+    links are already disks, and keeping the Delaunay diagonal of the second, the groove
+    converges even without the lift (seed 1: 2.6 M signals, 264 units); either rule alone
+    does not (χ -12 and -3 at 3 M)."""
+    src = load_input(_groove_box(str(tmp_path / "groove20.ply"), 20), sampling="surface")
+    base = preset("default").replace(normal_lift=0)
+    r = run(src, base, seed=1, max_signals=3_000_000)
+    _check_homeomorphic(r, src)
+    for one_off in (dict(quad_flip="off"), dict(bridge_guard="off")):
+        assert not run(src, base.replace(**one_off), seed=1, max_signals=3_000_000).converged
+
+
 def test_a_narrow_groove_defeats_the_normal_test_but_not_the_normal_lift(tmp_path):
     # A 20-degree V-groove: its two faces face almost opposite ways (cos -0.94),
     # so the normal test keeps them apart, except near the crease, where the
-    # units' normals mix and the two faces' units keep trading edges.
+    # units' normals mix and the two faces' units keep trading edges.  (With the
+    # paper's edge rules; quad flips and the bridge guard settle those trades: below.)
     src = load_input(_groove_box(str(tmp_path / "groove20.ply"), 20), sampling="surface")
     assert src.reference.euler == 2
-    r = run(src, preset("default").replace(normal_lift=0), seed=1, max_signals=3_000_000)
+    r = run(src, preset("default").replace(normal_lift=0, quad_flip="off", bridge_guard="off"),
+            seed=1, max_signals=3_000_000)
     rep = r.report()
     assert not rep["converged"]
     # at 3 M signals the groove's singular units persist (symptom b; with the paper's
