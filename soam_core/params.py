@@ -67,7 +67,7 @@ class SOAMParams:
     r_min_spacing: float = _num(0.0, 0.0, 100.0, "c_s",
                                 "If > 0 and the input is a finite sample, r_min is raised to "
                                 "c_s times the median nearest-sample distance (0 = off).")
-    r_min_local: float = _num(2.5, 0.0, 100.0, "c_loc",
+    r_min_local: float = _num(1.0, 0.0, 100.0, "c_loc",
                               "If > 0 and the input is a finite sample, a winner's threshold "
                               "never drops below c_loc times the local sample spacing at the "
                               "signal (radius of its 6 nearest samples) (0 = off).")

@@ -200,7 +200,8 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
           "R = 25 at which the surface's units settle. The curve, on the other hand, needs "
           "units closer than the windings' spacing, so that no unit links two windings; "
           "its singular units refine the network there, and the sample must be dense enough "
-          "for that refinement: the local floor `r_min_local` (2.5 times the sample's local "
+          "for that refinement: the local floor `r_min_local` "
+          f"({preset('default').r_min_local:g} times the sample's local "
           f"spacing, here {sp['along_curve_median']} between neighbours along the curve) "
           "must stay below the windings' spacing.")
         sparse = f.get("contrast_sparse")
@@ -314,11 +315,12 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
         w("")
         if st["R"] == 25 and st["sampling"] == "surface":
             w("**Where we differ.** The default preset on surface samples, which converges the "
-              "heptoroid in all six seeds of the development benchmark (1,114–1,148 units, "
-              "1.3–2.4 M signals, session 15; README, *Thresholds wait to recover*). From its "
-              "vertices (the default sampling) it converges in all six seeds too since session "
-              "14, with 793–818 units after 0.78–1.67 M signals (session 15; README, *The lift "
-              "keeps up with the floor*; `docs/dev_meshes_table.md`). "
+              "heptoroid in all six seeds of the development benchmark (882–914 units, "
+              "0.43–1.08 M signals, session 16; README, *Thresholds wait to recover* and "
+              "*Edges that no disk can hold are settled at once*). From its vertices (the "
+              "default sampling) it converges in all six seeds too since session 14, with "
+              "825–882 units after 0.38–0.89 M signals (session 16; README, *A finite sample "
+              "bounds the resolution*; `docs/dev_meshes_table.md`). "
               f"{_n(r['units'])} units where the paper has 10,103: the unit count follows the "
               "settings (R = 25 is the coarsest spacing; the floor `r_min_local` and the "
               "competition in position-and-normal space stop refinement early; with R = 12, "
