@@ -2,7 +2,7 @@
 
 Each entry of ``MUTANTS`` is one planted fault: (id, file under soam_core/,
 the exact original snippet, the mutated snippet, what the fault means).  For
-each, a temporary copy of the project (soam_core/, tests/, pyproject.toml) gets
+each, a temporary copy of the project (soam_core/, tests/, benchmarks/, pyproject.toml) gets
 that one change, and ``pytest tests/core -m "not slow" -x`` runs against the
 copy (less the timing-bound ``FLAKY`` tests).  A failing suite *kills* the
 mutant; a passing one lets it *survive*.
@@ -129,6 +129,14 @@ MUTANTS = [
      "the tetrahedron (cusp) rule removed"),
     ("K21", K, "unrm[b, i] += 0.2 * (NX[k, i] - unrm[b, i])", "unrm[b, i] = NX[k, i]",
      "a unit's normal is its last signal's, not a running mean"),
+    ("K22", K, "    return ang < np.pi", "    return ang > np.pi",
+     "a quad flip keeps the diagonal that is not Delaunay"),
+    ("K23", K, "                if (db and ds) or (bridge == 2 and",
+     "                if (db and ds and False) or (bridge == 2 and False and",
+     "the bridge guard refuses nothing"),
+    ("K24", K, "                    if not (lk == LINK_SPHERE or",
+     "                    if False and not (lk == LINK_SPHERE or",
+     "all-stable stored states counted without checking the links"),
     # ---- topology
     ("T3", T, "        closed_ok &= _fans_connected(n, t, label, nc)", "        pass",
      "closedness ignores pinched vertices (vertex fans)"),
@@ -185,6 +193,9 @@ def _copy_project(dst: Path) -> None:
                     ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "tests", dst / "tests",
                     ignore=shutil.ignore_patterns("__pycache__", "viewer"))
+    # some tests import the benchmark scripts they check (benchmarks/cloud_ablation.py)
+    shutil.copytree(ROOT / "benchmarks", dst / "benchmarks",
+                    ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy2(ROOT / "pyproject.toml", dst / "pyproject.toml")
 
 
