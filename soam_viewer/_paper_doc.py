@@ -489,9 +489,9 @@ def paper_doc(summary: dict, images: str = "paper") -> str:
             w(f"Not homeomorphic within the budget: {', '.join(fails)}.")
             w("")
         w("**Where we differ.** One setting for every mesh instead of a per-mesh effort; the "
-          "meshes are not the paper's. The failures and what cures some of them (surface "
-          "samples for the sparse and uneven meshes, R = 12 for the heptoroid) are measured "
-          "over 3 seeds and three sampling modes in "
+          "meshes are not the paper's. The failures (neptune and the boot in every mode, "
+          "chassis from its vertices, which converges on surface samples, and more of the "
+          "meshes as bare clouds) are measured over 6 seeds and three sampling modes in "
           "[docs/dev_meshes_table.md](dev_meshes_table.md) and discussed in the README "
           "(*Defaults that read the input*, *Known limitations*).")
     w("")
