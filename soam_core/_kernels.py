@@ -76,7 +76,7 @@ I_RIM_N = 15  # units flagged in ``rim`` (on a short boundary loop: a hole, not 
 I_REC_WAIT = 16  # a threshold recovers only after this many wins in a row not singular
 I_STILL_DISK = 17  # 1: DISK winners move at eta_stable and leave their neighbours (0 on curves)
 I_QUAD_FLIP = 18  # 1: a quad's two diagonals are settled by the Delaunay angle test (surfaces)
-I_BRIDGE = 19  # a new edge with at most one triangle at a disk: 0 added, 1 refused if both ends, 2 one end
+I_BRIDGE = 19  # a new edge with <= 1 triangle at a disk link: 0 added, 1 refused at two, 2 at one
 N_IP = 20
 
 # --- counters layout (int64 array "cnt") ---------------------------------------
@@ -759,19 +759,20 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                         q0 = j
                     nc += 1
             if bridge != 0 and nc <= 1 and not exists:
-                # 3.2 a bridge: an edge with at most one triangle, at a unit whose link
-                # is already a disk, can only break that disk (1: refused when both ends'
-                # links are disks; 2: when one is and the other end is not new)
+                # 3b (beyond the spec). A bridge: an edge with at most one triangle, at a
+                # unit whose link is already a disk, can only break that disk (1: refused
+                # when both ends' links are disks; 2: when one is and the other end is not
+                # new)
                 db = state[b] == DISK or state[b] == PATCH
                 ds = state[s] == DISK or state[s] == PATCH
                 if (db and ds) or (bridge == 2 and ((db and state[s] > HABITUATED)
                                                     or (ds and state[b] > HABITUATED))):
                     add_bs = False
             if qflip != 0 and nc == 2 and _slot(nbr, deg, p0, q0) >= 0:
-                # 3.3 a quad flip: b-s and p0-q0 are the two diagonals of one quad (a K4:
-                # no disk for any of the four).  Keep the Delaunay one: b-s when the
-                # angles it faces at p0 and q0 sum to less than pi.  A unit is not left
-                # with 3 neighbours (a tetrahedron's corner: singular, spec §5).
+                # 3c (beyond the spec). A quad flip: b-s and p0-q0 are the two diagonals
+                # of one quad (a K4: no disk for any of the four).  Keep the Delaunay one:
+                # b-s when the angles it faces at p0 and q0 sum to less than pi.  A unit is
+                # not left with 3 neighbours (a tetrahedron's corner: singular, spec §5).
                 if _faces_less_than_pi(pos, b, s, p0, q0, d):
                     if deg[p0] >= 5 and deg[q0] >= 5:
                         _remove_edge(nbr, age, deg, p0, q0, lt)
