@@ -701,8 +701,8 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
     hole_wins = ip[I_HOLE_WINS]
     rec_wait = ip[I_REC_WAIT]
     still_disk = ip[I_STILL_DISK]
-    qflip = ip[I_QUAD_FLIP] if dim == 2 else 0
-    bridge = ip[I_BRIDGE] if dim == 2 else 0
+    qflip = ip[I_QUAD_FLIP]  # both 0 on curves (packed so by the model)
+    bridge = ip[I_BRIDGE]
     hole_sp = fp[F_HOLE_SPACING]
     rim_n = ip[I_RIM_N] if bstable != 0 else 0
     use_nrm = fp[F_NCOS]
@@ -745,8 +745,9 @@ def run_signals(X, L, S, NX, start, stop, fp, ip, pos, firing, thr, state, last_
                 c += 1
             age[s, c] = 0
         add_bs = not exists
-        if (qflip != 0 or bridge != 0) and (not exists or sb_old != PATCH):
-            # the neighbours b and s share: p0, q0 (the first two) and how many
+        if (not exists and (qflip != 0 or bridge != 0)) or (qflip != 0 and sb_old != PATCH):
+            # the neighbours b and s share: p0, q0 (the first two) and how many (a new
+            # edge: both rules; an edge already there, at a winner not stable: the flip)
             p0 = -1
             q0 = -1
             nc = 0

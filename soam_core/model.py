@@ -16,6 +16,7 @@ __all__ = ["SOAM", "NotFittedError"]
 
 _EXEMPT = {"regular": 0, "stable": 1, "none": 2}
 _RECOVERY = {"regular": 0, "disk": 1}
+_BRIDGE = {"off": 0, "both": 1, "one": 2}
 
 
 class NotFittedError(RuntimeError):
@@ -368,8 +369,9 @@ class SOAM:
         # a curve has no triangles to flip: it keeps the paper's rule (with DISK winners
         # still, two of three helix runs of Fig. 1 stopped with a break the final check caught)
         ip[K.I_STILL_DISK] = 1 if p.eta_stable_on == "disk" and p.dim == 2 else 0
+        # the edge rules are for surfaces: a curve's links have no triangles
         ip[K.I_QUAD_FLIP] = 1 if p.quad_flip == "delaunay" and p.dim == 2 else 0
-        ip[K.I_BRIDGE] = {"off": 0, "both": 1, "one": 2}[p.bridge_guard] if p.dim == 2 else 0
+        ip[K.I_BRIDGE] = _BRIDGE[p.bridge_guard] if p.dim == 2 else 0
 
         return fp, ip
 

@@ -25,9 +25,7 @@ class Net:
         self.m.partial_fit(P[:2])  # the two initial units; no signal is processed
         st = self.m._st
         for x in P[2:]:
-            K.add_unit(x, p.R, st["pos"], st["firing"], st["thr"], st["state"], st["last_win"],
-                       st["alive"], st["counts"], st["deg"], self.m._cell, st["head"], st["nxt"],
-                       st["prv"], st["bucket"], st["free"], st["cnt"], self.m._grid_d)
+            self.add_unit(x)
         self.n = len(P)
         for k, (i, j) in enumerate(edges):
             K._add_edge(st["nbr"], st["age"], st["deg"], i, j, st["lt"])
@@ -42,6 +40,18 @@ class Net:
         # units built by hand have not been singular for long: their thresholds recover
         # at regular wins (recovery_wait); a test of the wait sets ``sw`` itself
         st["sw"][:self.n] = 10 ** 9
+
+    def add_unit(self, x, edges_to=()) -> int:
+        """A new unit at ``x`` through the kernels' own ``add_unit`` (state ACTIVE,
+        threshold R), joined to the units ``edges_to``; returns its index."""
+        st, p = self.m._st, self.m._p
+        u = int(K.add_unit(np.asarray(x, dtype=np.float64), p.R, st["pos"], st["firing"],
+                           st["thr"], st["state"], st["last_win"], st["alive"], st["counts"],
+                           st["deg"], self.m._cell, st["head"], st["nxt"], st["prv"],
+                           st["bucket"], st["free"], st["cnt"], self.m._grid_d))
+        for j in edges_to:
+            K._add_edge(st["nbr"], st["age"], st["deg"], u, j, st["lt"])
+        return u
 
     @property
     def st(self):

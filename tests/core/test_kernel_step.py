@@ -612,11 +612,7 @@ def test_a_quad_flip_drops_a_witnessed_diagonal_that_is_not_delaunay():
     K._add_edge(st["nbr"], st["age"], st["deg"], 0, 1, st["lt"])
     for u in (0, 1):  # b and s need a fifth neighbour to lose one
         for k in range(2):
-            K.add_unit(np.array([15.0 * (k - 0.5), 60 * (1 - 2 * u), -3]), 25.0, st["pos"],
-                       st["firing"], st["thr"], st["state"], st["last_win"], st["alive"],
-                       st["counts"], st["deg"], net.m._cell, st["head"], st["nxt"], st["prv"],
-                       st["bucket"], st["free"], st["cnt"], net.m._grid_d)
-            K._add_edge(st["nbr"], st["age"], st["deg"], u, net.n_slots() - 1, st["lt"])
+            net.add_unit([15.0 * (k - 0.5), 60 * (1 - 2 * u), -3], edges_to=(u,))
     net.signal([0, 0.01, -40])
     e = set(net.edges())
     assert (2, 3) in e and (0, 1) not in e
