@@ -25,7 +25,7 @@ vertices``).  A variant that converges where ``none`` does not locates the gap. 
 variant the runs homeomorphic.
 
     python benchmarks/cloud_ablation.py [--meshes ../shared/meshes] [--only a,b]
-        [--variants none,normals,worst,weights,cells,cocone,normals+weights,mesh] [--seeds 1]
+        [--variants none,normals,worst,signs,weights,cells,cocone,normals+weights,mesh] [--seeds 1]
         [--max-signals 10000000] [--workers 2]
 """
 
@@ -45,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from cloud_normals import mesh_names  # noqa: E402
 
-INGREDIENTS = ("normals", "worst", "weights", "cells", "cocone")
+INGREDIENTS = ("normals", "worst", "signs", "weights", "cells", "cocone")
 
 #: ``worst``: an estimated normal this far from the mesh's (direction only) is replaced
 WORST_DEGREES = 25.0
@@ -155,15 +155,18 @@ def hybrid_source(path: str, take: tuple[str, ...]):
     cloud = load_input(path, sampling="cloud")
     if not np.allclose(cloud.points, mesh.points):
         raise SystemExit(f"cloud_ablation: {path}: the cloud's points are not the mesh's")
-    if "normals" in take and "worst" in take:
-        raise SystemExit("cloud_ablation: normals and worst are two ways of taking the normals; "
-                         "name one")
+    ways = [t for t in ("normals", "worst", "signs") if t in take]
+    if len(ways) > 1:
+        raise SystemExit(f"cloud_ablation: {' and '.join(ways)} are ways of taking the "
+                         "normals; name one")
     if "cells" in take and "cocone" in take:
         raise SystemExit("cloud_ablation: cells and cocone are two sets of triangles; name one")
     if "normals" in take:  # before the run smooths them (normal_scale), as the mesh's are
         cloud.normals = mesh.normals.copy()
     if "worst" in take:
         cloud.normals = worst_replaced(cloud.normals, mesh.normals)
+    if "signs" in take:  # no direction is far enough off to be replaced: only the signs
+        cloud.normals = worst_replaced(cloud.normals, mesh.normals, degrees=90.0)
     if "weights" in take:
         def point_areas(lift=None):
             mesh._prepare(*cloud._view)  # the mesh's normals and lift, as a mesh run has them

@@ -681,6 +681,16 @@ def test_cloud_ablation_worst_replaces_only_the_normals_far_off(data_dir):
     assert np.allclose(w[0], -e[0]) and np.allclose(w[1], ref[1])
     with pytest.raises(SystemExit, match="name one"):
         ab.hybrid_source(path, ("normals", "worst"))
+    # signs: every estimated direction kept, every sign the mesh's
+    sg = ab.hybrid_source(path, ("signs",)).normals
+    assert np.allclose(np.abs((sg * est).sum(1)), 1.0)
+    assert ((sg * mesh.normals).sum(1) > 0).all()
+    # ... however far off (the torus has none beyond 25°: a made-up one, 80° off)
+    far = np.array([[np.cos(np.radians(80)), np.sin(np.radians(80)), 0.0]])
+    assert np.allclose(ab.worst_replaced(-far, ref[1:], degrees=90.0), far)
+    assert np.allclose(ab.worst_replaced(-far, ref[1:]), ref[1:])
+    with pytest.raises(SystemExit, match="worst and signs"):
+        ab.hybrid_source(path, ("worst", "signs"))
 
 
 def test_cloud_normals_finds_the_facing_samples_of_a_thin_part():
