@@ -15,7 +15,13 @@ and runs each (mesh, mode, seed) as one ``soam bench`` job:
 
 It prints a progress line, then a table per mesh and the overall rates per mode: runs
 homeomorphic to the input, and *false certificates* (runs that report convergence with a χ or
-an orientability other than the input's).  ``--out`` gets ``results.csv``, ``results.json`` and
+an orientability other than the input's).  The table's column ``ε ≥ 1`` is the share of the
+mesh's vertices that are not a 1-sample of its surface: whose local spacing (the radius of
+their 6 nearest others, the spacing the resolution floor reads) exceeds the local feature size
+there (the shrinking-ball medial radius, inside or out, from the mesh's normals).  There the
+points alone do not tell which side of a thin part or a narrow gap a sample lies on, which the
+mesh's faces and normals do; the rates are also given apart for the meshes with at most
+:data:`SPARSE_SHARE` of such vertices and the rest.  ``--out`` gets ``results.csv``, ``results.json`` and
 ``table.md`` (the table the README quotes), rewritten as jobs finish.
 """
 
@@ -38,6 +44,9 @@ from soam_core.export import atomic_write_text  # noqa: E402
 from soam_core.params import preset  # noqa: E402
 
 MODES = ("vertices", "surface", "cloud")
+#: the rates are given apart for meshes with at most this share of vertices that are not a
+#: 1-sample (``ε ≥ 1``) and for the rest
+SPARSE_SHARE = 0.3
 COLUMNS = ("mesh", "mode", "seed", "status", "converged", "homeomorphic", "signals", "units",
            "euler", "orientable", "ref_euler", "ref_orientable", "symptom", "seconds", "reason")
 
@@ -54,6 +63,34 @@ def load_catalogue(folder: Path, only: list[str] | None) -> list[dict]:
     if missing:
         raise SystemExit(f"dev_meshes: {folder}: no .ply for {', '.join(missing)}")
     return cat
+
+
+def undersampled_share(path: str) -> float | None:
+    """The share of a mesh's vertices whose local spacing exceeds the local feature size
+    there (None for an input with no faces or not in R^3, which has no LFS)."""
+    import numpy as np
+
+    from soam_core import load_input
+
+    src = load_input(path)
+    lfs = getattr(src, "lfs", None)
+    if lfs is None:
+        return None
+    return float(np.mean(np.asarray(src.local_spacing) > lfs))
+
+
+def undersampled_shares(folder: Path, cat: list[dict], workers: int) -> None:
+    """``c["undersampled"]`` for each catalogue entry, measured in ``workers`` processes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    paths = [str(folder / f"{c['name']}.ply") for c in cat]
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+        for c, share in zip(cat, pool.map(undersampled_share, paths)):
+            c["undersampled"] = share
+
+
+def _share(v) -> str:
+    return "–" if v is None else f"{100 * v:.0f} %"
 
 
 def _median(v):
@@ -80,16 +117,17 @@ def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
     by = {}
     for r in rows:
         by.setdefault((r["mesh"], r["mode"]), []).append(r)
-    head = "| mesh | genus | χ | vertices | spread | " + " | ".join(
+    head = "| mesh | genus | χ | vertices | spread | ε ≥ 1 | " + " | ".join(
         f"{m}: homeo. | {m}: median signals" for m in modes) + " |"
-    sep = "|---|---:|---:|---:|---:|" + "---:|---:|" * len(modes)
+    sep = "|---|---:|---:|---:|---:|---:|" + "---:|---:|" * len(modes)
     lines = [f"Settings: {meta['settings']}; seeds {', '.join(map(str, seeds))}; "
              f"budget {meta['max_signals']:,} signals; {meta['done']} of {meta['total']} "
              f"runs done; wall {meta['wall']:.0f} s.",
              "", head, sep]
     for c in cat:
         cells = [c["name"], str(c.get("genus", "")), str(c.get("euler", "")),
-                 _fmt(c.get("vertices")), f"{c.get('vertex_area_spread', '')}"]
+                 _fmt(c.get("vertices")), f"{c.get('vertex_area_spread', '')}",
+                 _share(c.get("undersampled"))]
         for m in modes:
             rs = by.get((c["name"], m), [])
             ok = [r for r in rs if r.get("homeomorphic")]
@@ -109,6 +147,19 @@ def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
                      + (" (" + ", ".join(f"{r['mesh']} seed {r['seed']} χ {r['euler']}"
                                          for r in false) + ")" if false else "")
                      + (f"; {failed} job(s) failed" if failed else ""))
+        share = {c["name"]: c.get("undersampled") for c in cat}
+        parts = []
+        for label, keep in ((f"ε ≥ 1 on at most {100 * SPARSE_SHARE:.0f} % of the vertices",
+                             lambda v: v is not None and v <= SPARSE_SHARE),
+                            ("on more", lambda v: v is not None and v > SPARSE_SHARE)):
+            sub = [r for r in rs if keep(share.get(r["mesh"]))]
+            if sub:
+                k = sum(1 for r in sub if r.get("homeomorphic"))
+                n_m = len({r["mesh"] for r in sub})
+                parts.append(f"{label} ({n_m} mesh{'es' if n_m != 1 else ''}): {k} of {len(sub)} "
+                             f"({100 * k / len(sub):.1f} %)")
+        if len(parts) == 2:
+            lines.append("  - " + "; ".join(parts))
     return "\n".join(lines) + "\n"
 
 
@@ -134,6 +185,10 @@ def main(argv=None) -> int:
     except BenchUsageError as e:
         ap.error(str(e))
     cat = load_catalogue(folder, [s for s in a.only.split(",") if s] or None)
+    t_eps = time.time()
+    undersampled_shares(folder, cat, a.workers)
+    print(f"sampling measured against the local feature size in {time.time() - t_eps:.0f} s",
+          file=sys.stderr, flush=True)
     try:
         psets = [parse_one_set(a.set, preset("default"))]
     except BenchUsageError as e:

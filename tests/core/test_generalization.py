@@ -693,6 +693,29 @@ def test_cloud_ablation_worst_replaces_only_the_normals_far_off(data_dir):
         ab.hybrid_source(path, ("worst", "signs"))
 
 
+def test_dev_meshes_measures_where_the_vertices_are_not_a_1_sample(data_dir):
+    """``ε ≥ 1``: the share of vertices whose local spacing exceeds the local feature size,
+    none on the evenly sampled torus, most on the knight sampled with 502 vertices; and the
+    rates are split by it."""
+    dm = _benchmark("dev_meshes")
+    assert dm.undersampled_share(str(data_dir / "torus.ply")) < 0.02
+    assert dm.undersampled_share(str(data_dir / "knight_sparse.ply")) > 0.8
+    cat = [{"name": "a", "undersampled": 0.1}, {"name": "b", "undersampled": 0.9},
+           {"name": "c", "undersampled": None}]
+    rows = [{"mesh": m, "mode": "cloud", "seed": s, "status": "ok", "homeomorphic": ok,
+             "converged": ok, "signals": 10, "euler": 2, "ref_euler": 2, "orientable": True,
+             "ref_orientable": True}
+            for m, s, ok in (("a", 0, True), ("a", 1, False), ("b", 0, False), ("c", 0, True))]
+    meta = {"settings": "defaults", "max_signals": 10, "done": 4, "total": 4, "wall": 1.0}
+    text = dm.table(rows, cat, ["cloud"], [0, 1], meta)
+    cells = {ln.split("|")[1].strip(): [c.strip() for c in ln.split("|")[6:8]]
+             for ln in text.splitlines() if ln.startswith("| ") and "mesh" not in ln}
+    assert cells == {"a": ["10 %", "1/2"], "b": ["90 %", "0/1"], "c": ["–", "1/1"]}
+    assert "2 of 4 runs homeomorphic (50.0 %)" in text
+    assert ("at most 30 % of the vertices (1 mesh): 1 of 2 (50.0 %); "
+            "on more (1 mesh): 0 of 1 (0.0 %)") in text
+
+
 def test_cloud_normals_finds_the_facing_samples_of_a_thin_part():
     cn = _benchmark("cloud_normals")
     # a thin plate: two faces 0.2 apart, normals facing out; a lone far point
