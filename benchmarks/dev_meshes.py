@@ -42,11 +42,13 @@ from soam_core.bench import (BenchUsageError, Job, make_jobs, parse_one_set,  # 
                              parse_seeds, run_local)
 from soam_core.export import atomic_write_text  # noqa: E402
 from soam_core.params import preset  # noqa: E402
+from soam_core.runner import UNDERSAMPLED_SHARE  # noqa: E402
 
 MODES = ("vertices", "surface", "cloud")
 #: the rates are given apart for meshes with at most this share of vertices that are not a
-#: 1-sample (``ε ≥ 1``) and for the rest
-SPARSE_SHARE = 0.3
+#: 1-sample (``ε ≥ 1``) and for the rest: the share above which a failed cloud's diagnosis
+#: names it
+SPARSE_SHARE = UNDERSAMPLED_SHARE
 COLUMNS = ("mesh", "mode", "seed", "status", "converged", "homeomorphic", "signals", "units",
            "euler", "orientable", "ref_euler", "ref_orientable", "symptom", "seconds", "reason")
 

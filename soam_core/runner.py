@@ -179,6 +179,27 @@ def _unreliable_normals(snapshot: Snapshot, mask: np.ndarray, source) -> dict | 
             "all_units_share": round(base, 3)}
 
 
+#: A cloud whose estimated normals are its only guide is too sparse for its thin parts when
+#: more than this share of its points are not a 1-sample (spacing above the local feature
+#: size, :meth:`~soam_core.sources.PointSetSource.undersampled`): over the development set's
+#: 48 clouds (seeds 0-2; README, Known limitations) those above it converged in 5 of 42 runs,
+#: the others in 93 of 102
+UNDERSAMPLED_SHARE = 0.3
+
+
+def _undersampled_cloud(source) -> dict | None:
+    """For a cloud with estimated normals: the share of its points that are not a 1-sample,
+    when above :data:`UNDERSAMPLED_SHARE`; None for any other input or below it."""
+    if not getattr(source, "normals_estimated", False) \
+            or not callable(getattr(source, "undersampled", None)):
+        return None
+    thin = source.undersampled()
+    if thin is None or not len(thin):
+        return None
+    share = float(np.mean(thin))
+    return {"share": round(share, 3)} if share > UNDERSAMPLED_SHARE else None
+
+
 def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows;
     with the run's ``source``, also whether a cloud's estimated normals are to blame."""
@@ -236,10 +257,22 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
             "estimated normals are unreliable (the nearest samples are not on a plane: a "
             f"narrow gap, a thin part or a sharp crease), against {100 * blame['all_units_share']:.0f} % "
             "of all units: wrong normals there may be the cause"))
+    thin = _undersampled_cloud(source) if symptom[0] in ("a", "b", "refining") else None
+    if thin:
+        cause = (f"{100 * thin['share']:.0f} % of the cloud's points are spaced wider than "
+                 "the surface's local feature size there (thin parts or narrow gaps thinner "
+                 "than the spacing: not a 1-sample), where the points alone do not tell one "
+                 "side from the other")
+        if symptom[0] == "refining":
+            symptom = (symptom[0], f"{symptom[1]}; and {cause}")
+        else:  # the likelier cause than the symptom's generic one (noise, sparseness)
+            states, _, generic = symptom[1].partition(": ")
+            symptom = (symptom[0], f"{states}: {cause}, more likely than {generic}")
     return {
         "symptom": symptom[0],
         "explanation": symptom[1],
         "normals_unreliable": blame,
+        "undersampled": thin,
         "persistent_states": pers,
         "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
@@ -282,9 +315,11 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
     if not converged:
         res.diagnosis = diagnose(snap, history, source)
         remedy = remedy_for(res.diagnosis["symptom"], source, params)
-        if res.diagnosis["normals_unreliable"]:
+        if res.diagnosis["normals_unreliable"] or res.diagnosis["undersampled"]:
             fix = ("give the points their own normals (a PLY cloud with nx, ny, nz, as "
                    "scanners and photogrammetry tools write them), or the mesh if there is one")
+            if res.diagnosis["undersampled"]:
+                fix += ", or scan its thin parts more densely (a spacing below their thickness)"
             remedy = f"{fix}; otherwise {remedy}" if remedy else fix
         if res.diagnosis["symptom"] == "refining" and \
                 res.diagnosis["persistent_states"].get("singular"):

@@ -273,6 +273,38 @@ def test_diagnosis_blames_a_clouds_estimated_normals_where_their_fits_are_not_fl
     assert r2.converged or r2.diagnosis["normals_unreliable"] is None
 
 
+def test_diagnosis_says_when_a_cloud_is_not_a_1_sample_of_its_thin_parts(data_dir):
+    """A cloud whose points are spaced wider than the surface's local feature size at most
+    of them (knight_sparse: 502 vertices) is not a 1-sample: the diagnosis says so, with the
+    share, and what to give it; the measure itself: every point of a plate thinner than
+    its spacing, no point of a sphere far larger than it."""
+    from soam_core.runner import UNDERSAMPLED_SHARE
+    from soam_core.sources import PointSetSource
+
+    g = np.stack(np.meshgrid(np.arange(12.0), np.arange(12.0)), -1).reshape(-1, 2)
+    plate = PointSetSource(np.r_[np.c_[g, np.zeros(len(g))], np.c_[g, np.full(len(g), 0.3)]],
+                           normalise=False, estimate_normals=True)
+    assert plate.undersampled().mean() > 0.9
+    k = np.arange(1500) + 0.5
+    phi, z = np.pi * (1 + 5 ** 0.5) * k, 1 - 2 * k / 1500
+    ball = 10 * np.c_[np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z]
+    sphere = PointSetSource(ball, normalise=False, estimate_normals=True)
+    assert sphere.local_spacing.max() < 2 and not sphere.undersampled().any()
+    assert PointSetSource(g, normalise=False).undersampled() is None  # a plane curve's
+
+    path = str(data_dir / "knight_sparse.ply")
+    r = run(load_input(path, sampling="cloud"), SOAMParams(), seed=0, max_signals=300_000)
+    assert not r.converged
+    d = r.diagnosis
+    assert d["symptom"] in ("a", "b", "refining")
+    assert d["undersampled"]["share"] > max(0.8, UNDERSAMPLED_SHARE)
+    assert "not a 1-sample" in d["explanation"] and "scan its thin parts" in d["remedy"]
+    assert d["remedy"].startswith("give the points their own normals")
+    # its mesh's vertices know their sides: no such line
+    m = run(load_input(path), SOAMParams(), seed=0, max_signals=30_000)
+    assert m.converged or m.diagnosis["undersampled"] is None
+
+
 def test_jittered_cloud_signals_carry_no_spacing_so_no_floor():
     """r_min_local bounds the resolution by the spacing of a sample drawn as it is;
     jittered signals are fresh points of each sample's disk, so they carry 0."""
