@@ -157,6 +157,11 @@ MUTANTS = [
      "feed drops the local sample spacing (r_min_local has no effect)"),
     ("R5", R, "        fresh = fresh | (lt == K.LINK_HALF_SPHERE)", "        pass",
      "finish() rejects boundary units even with boundary_stable"),
+    ("R6", R, "return {\"share\": round(share, 3)} if share > UNDERSAMPLED_SHARE else None",
+     "return None", "a cloud that is not a 1-sample is never told so"),
+    ("S5", S, "            self._thin = self.local_spacing > lfs",
+     "            self._thin = self.local_spacing > 10 * lfs",
+     "a point is not a 1-sample only where its spacing is ten times the LFS"),
     # ---- params
     ("P1", P,
      "                    if not isinstance(v, bool):\n                        raise",
