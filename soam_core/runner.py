@@ -182,8 +182,8 @@ def _unreliable_normals(snapshot: Snapshot, mask: np.ndarray, source) -> dict | 
 #: A cloud whose estimated normals are its only guide is too sparse for its thin parts when
 #: more than this share of its points are not a 1-sample (spacing above the local feature
 #: size, :meth:`~soam_core.sources.PointSetSource.undersampled`): over the development set's
-#: 48 clouds (seeds 0-2; README, Known limitations) those above it converged in 5 of 42 runs,
-#: the others in 93 of 102
+#: 48 clouds (README, Known limitations) those above it converged in 5 of 42 runs, the
+#: others in 93 of 102 (seeds 0-2; 5 and 95 at seeds 3-5)
 UNDERSAMPLED_SHARE = 0.3
 
 
