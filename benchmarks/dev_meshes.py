@@ -21,8 +21,8 @@ their 6 nearest others, the spacing the resolution floor reads) exceeds the loca
 there (the shrinking-ball medial radius, inside or out, from the mesh's normals).  There the
 points alone do not tell which side of a thin part or a narrow gap a sample lies on, which the
 mesh's faces and normals do; the rates are also given apart for the meshes with at most
-:data:`SPARSE_SHARE` of such vertices and the rest.  ``--out`` gets ``results.csv``, ``results.json`` and
-``table.md`` (the table the README quotes), rewritten as jobs finish.
+:data:`SPARSE_SHARE` of such vertices and the rest.  ``--out`` gets ``results.csv``,
+``results.json`` and ``table.md`` (the table the README quotes), rewritten as jobs finish.
 """
 
 from __future__ import annotations

@@ -267,7 +267,9 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
             symptom = (symptom[0], f"{symptom[1]}; and {cause}")
         else:  # the likelier cause than the symptom's generic one (noise, sparseness)
             states, _, generic = symptom[1].partition(": ")
-            symptom = (symptom[0], f"{states}: {cause}, more likely than {generic}")
+            generic, but, blamed = generic.partition("; but ")  # the normals' line stays
+            symptom = (symptom[0], f"{states}: {cause} (likelier than the usual cause: "
+                                   f"{generic}){but}{blamed}")
     return {
         "symptom": symptom[0],
         "explanation": symptom[1],
