@@ -68,17 +68,14 @@ def load_catalogue(folder: Path, only: list[str] | None) -> list[dict]:
 
 
 def undersampled_share(path: str) -> float | None:
-    """The share of a mesh's vertices whose local spacing exceeds the local feature size
-    there (None for an input with no faces or not in R^3, which has no LFS)."""
-    import numpy as np
-
+    """The share of a mesh's vertices whose local spacing exceeds the mesh's local feature
+    size there (:meth:`~soam_core.sources.PointSetSource.undersampled`; None for an input
+    with no faces or not in R^3, which has no LFS)."""
     from soam_core import load_input
 
     src = load_input(path)
-    lfs = getattr(src, "lfs", None)
-    if lfs is None:
-        return None
-    return float(np.mean(np.asarray(src.local_spacing) > lfs))
+    thin = src.undersampled() if getattr(src, "lfs", None) is not None else None
+    return None if thin is None else float(thin.mean())
 
 
 def undersampled_shares(folder: Path, cat: list[dict], workers: int) -> None:

@@ -112,11 +112,18 @@ def shrinking_ball_radii(P: np.ndarray, N: np.ndarray, *, r_init: float | None =
     return r
 
 
+def local_feature_size(P: np.ndarray, N: np.ndarray, *,
+                       tree: cKDTree | None = None) -> np.ndarray:
+    """LFS estimate at each point of a surface sample with normals ``N`` (sign aside):
+    the smaller of the two empty balls tangent at the point, one on each side."""
+    P = np.asarray(P, dtype=np.float64)
+    if tree is None:
+        tree = cKDTree(P)
+    return np.minimum(shrinking_ball_radii(P, -N, tree=tree),
+                      shrinking_ball_radii(P, N, tree=tree))
+
+
 def mesh_local_feature_size(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """LFS estimate at each vertex of a triangle mesh ((n,) float, same units as V)."""
     V = np.asarray(V, dtype=np.float64)
-    N = vertex_normals(V, np.asarray(F, dtype=np.int64))
-    tree = cKDTree(V)
-    r_out = shrinking_ball_radii(V, N, tree=tree)
-    r_in = shrinking_ball_radii(V, -N, tree=tree)
-    return np.minimum(r_in, r_out)
+    return local_feature_size(V, vertex_normals(V, np.asarray(F, dtype=np.int64)))

@@ -249,14 +249,6 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
         symptom = ("none", "no unstable unit left")
         where_mask = np.zeros(len(st), bool)
     where = P[where_mask]
-    blame = _unreliable_normals(snapshot, where_mask, source) if symptom[0] in ("a", "b") \
-        else None
-    if blame:
-        symptom = (symptom[0], symptom[1] + (
-            f"; but {blame['units']} of these {blame['of']} units lie where the cloud's "
-            "estimated normals are unreliable (the nearest samples are not on a plane: a "
-            f"narrow gap, a thin part or a sharp crease), against {100 * blame['all_units_share']:.0f} % "
-            "of all units: wrong normals there may be the cause"))
     thin = _undersampled_cloud(source) if symptom[0] in ("a", "b", "refining") else None
     if thin:
         cause = (f"{100 * thin['share']:.0f} % of the cloud's points are spaced wider than "
@@ -267,9 +259,16 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
             symptom = (symptom[0], f"{symptom[1]}; and {cause}")
         else:  # the likelier cause than the symptom's generic one (noise, sparseness)
             states, _, generic = symptom[1].partition(": ")
-            generic, but, blamed = generic.partition("; but ")  # the normals' line stays
             symptom = (symptom[0], f"{states}: {cause} (likelier than the usual cause: "
-                                   f"{generic}){but}{blamed}")
+                                   f"{generic})")
+    blame = _unreliable_normals(snapshot, where_mask, source) if symptom[0] in ("a", "b") \
+        else None
+    if blame:
+        symptom = (symptom[0], symptom[1] + (
+            f"; but {blame['units']} of these {blame['of']} units lie where the cloud's "
+            "estimated normals are unreliable (the nearest samples are not on a plane: a "
+            f"narrow gap, a thin part or a sharp crease), against {100 * blame['all_units_share']:.0f} % "
+            "of all units: wrong normals there may be the cause"))
     return {
         "symptom": symptom[0],
         "explanation": symptom[1],

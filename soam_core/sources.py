@@ -348,22 +348,22 @@ class PointSetSource(Source):
 
     def undersampled(self) -> np.ndarray | None:
         """(n,) per point of a surface sample in R^3 with normals: whether its local
-        spacing (the radius of its 6 nearest others) exceeds the local feature size there,
-        estimated from the points and their normals (the smaller of the two empty balls
-        tangent at the point, :func:`~soam_core.lfs.shrinking_ball_radii`): whether the
-        sample is not a 1-sample there, at a thin part or a narrow gap thinner than the
-        samples' spacing, whose two sides the points alone do not tell apart.  None without
-        normals or for another kind of input.  Computed on first use (about a second for
-        50,000 points)."""
+        spacing (the radius of its 6 nearest others) exceeds the local feature size there
+        (a mesh's own, ``lfs``, or else estimated from the points and their normals,
+        :func:`~soam_core.lfs.local_feature_size`): whether the sample is not a 1-sample
+        there, at a thin part or a narrow gap thinner than the samples' spacing, whose two
+        sides the points alone do not tell apart.  None without normals or for another
+        kind of input.  Computed on first use (about a second for 50,000 points)."""
         if self.normals is None or self.ambient_dim != 3 or self.dim_hint != 2 \
                 or self.n_points < 10:
             return None
         if self._thin is None:
-            from .lfs import shrinking_ball_radii
+            lfs = self.lfs
+            if lfs is None:
+                from .lfs import local_feature_size
 
-            N = self._given_normals if self._given_normals is not None else self.normals
-            lfs = np.minimum(shrinking_ball_radii(self.points, N, tree=self.tree),
-                             shrinking_ball_radii(self.points, -N, tree=self.tree))
+                N = self._given_normals if self._given_normals is not None else self.normals
+                lfs = local_feature_size(self.points, N, tree=self.tree)
             self._thin = self.local_spacing > lfs
         return self._thin
 

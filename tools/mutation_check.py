@@ -181,7 +181,8 @@ MUTANTS = [
      "the jitter's radius ignores the local spacing"),
     ("S4", S, "d[:, min(7, self.n_points) - 1]", "d[:, min(2, self.n_points) - 1]",
      "local spacing from the nearest sample, not the six nearest"),
-    ("L1", "lfs.py", "return np.minimum(r_in, r_out)", "return np.maximum(r_in, r_out)",
+    ("L1", "lfs.py", "return np.minimum(shrinking_ball_radii(P, -N, tree=tree),",
+     "return np.maximum(shrinking_ball_radii(P, -N, tree=tree),",
      "the local feature size takes the larger of the two balls"),
     # ---- command line and bench
     ("C1", C, "load_input(args.input, sampling=args.sampling,",
