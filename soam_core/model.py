@@ -142,6 +142,8 @@ class SOAM:
         src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False,
                              estimate_normals=p.cloud_normals == "estimate")
         self.lift_override = floor_lift(src, p)
+        if p.cloud_caps and not self.has_boundary:
+            src = src.capped()  # a closed surface's unsampled flat faces filled
         rng = self._rng()
         done = 0
         while done < max_signals:

@@ -87,6 +87,14 @@ class SOAMParams:
                                  "ny, nz keeps its own (none = clouds carry no normals, "
                                  "estimated or given).",
                                  live=False)
+    cloud_caps: bool = _choice(True, (False, True),
+                               "Point clouds of a closed surface whose normals are estimated: "
+                               "a flat face the cloud left unsampled (a planar loop of samples "
+                               "at the edge of the sampled region, met by the surface from one "
+                               "side, with none inside: a CAD face or a flat sole whose vertices "
+                               "are only on its edges) is filled with points at the loop's "
+                               "spacing before the signals are drawn (not with --open, whose "
+                               "loops may be the surface's own border).", live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
                                 "Finite samples that know their surface: a drawn mesh vertex "
                                 "moves to a random point of its dual cell on the mesh's own "
@@ -399,7 +407,7 @@ PRESETS: dict[str, SOAMParams] = {
                         normal_min_cos=-1.0, sample_jitter=0.0, normal_lift=0.0,
                         sample_weights="uniform", r_min_local=0.0, normal_spread=0.0,
                         normal_scale=0.0,
-                        hole_loop=0, cloud_normals="none",
+                        hole_loop=0, cloud_normals="none", cloud_caps=False,
                         vertex_jitter=0.0, recovery_wait=0, eta_stable_on="stable",
                         lift_per_floor=0.0, quad_flip="off", bridge_guard="off"),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
@@ -407,7 +415,8 @@ PRESETS: dict[str, SOAMParams] = {
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
                         sample_jitter=0.0, normal_lift=0.0, sample_weights="uniform",
                         r_min_local=0.0, normal_spread=0.0, hole_loop=0,
-                        cloud_normals="none", vertex_jitter=0.0, normal_scale=0.0,
+                        cloud_normals="none", cloud_caps=False, vertex_jitter=0.0,
+                        normal_scale=0.0,
                         recovery_wait=0, eta_stable_on="stable", lift_per_floor=0.0,
                         quad_flip="off", bridge_guard="off"),
 }

@@ -372,6 +372,8 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     with everything the source knows about them (LFS, spacing, normals)."""
     p = model.params_
     bare = _normals_off(source, p)
+    if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, "capped"):
+        source = source.capped()  # a closed cloud's unsampled flat faces filled
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,

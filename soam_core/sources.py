@@ -184,7 +184,36 @@ class PointSetSource(Source):
         d["normals"] = ("given" if self.normals_given else "estimated"
                         if self.normals_estimated else "mesh" if self.normals is not None
                         else None)
+        if self._capped is not None:  # looked for (a closed cloud's run): what was filled
+            extra = self._capped.n_points - self.n_points
+            d["caps"] = {"loops": len(self.caps), "points": int(extra)}
         return d
+
+    #: the loops found by :meth:`capped` (:class:`~soam_core.caps.Cap`), once it was called
+    caps: tuple = ()
+    _capped = None
+
+    def capped(self) -> PointSetSource:
+        """The cloud the signals of a closed surface's run are drawn from: this one with
+        each flat face it left unsampled (a loop of edge samples with nothing inside,
+        :mod:`soam_core.caps`) filled with points at the loop's spacing, and the normals
+        estimated again with them; or this one itself, when it has no such loop or its
+        normals are not estimated from its points.  Found on first use and kept (about a
+        second for 50,000 points)."""
+        if self._capped is None:
+            self._capped = self
+            if self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2:
+                from .caps import cap_points, find_caps
+
+                self.caps = tuple(find_caps(self.points, self.tree, self.local_spacing))
+                extra = cap_points(self.points, list(self.caps)) if self.caps else None
+                if extra is not None and len(extra):
+                    c = PointSetSource(np.vstack([self.points, extra]), name=self.name,
+                                       dim_hint=self.dim_hint, reference=self.reference,
+                                       normalise=False, estimate_normals=True)
+                    c.scale, c.offset = self.scale, self.offset
+                    self._capped = c
+        return self._capped
 
     #: a point's weight is at most this many times the median weight, so that
     #: a stray point far from the rest (a scanner outlier) does not take a
@@ -699,6 +728,10 @@ class MeshSource(PointSetSource):
             np.cumsum(np.bincount(e[:, 0], minlength=self.n_points), out=indptr[1:])
             self._ring = (indptr, np.ascontiguousarray(e[:, 1]))
         return self._ring
+
+    def capped(self) -> MeshSource:
+        """A mesh's faces are all there: nothing to fill."""
+        return self
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
                     lift=0.0, normal_scale=0.0):

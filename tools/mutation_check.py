@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Unit-level files first: a mutant is usually killed there, in seconds.
 ORDER = ["test_kernel_step.py", "test_complexes.py", "test_topology.py", "test_predicates.py",
          "test_options.py", "test_cli.py", "test_dynamics.py", "test_inputs.py", "test_stream.py",
-         "test_network_export.py", "test_reconstruction.py", "test_bench.py"]
+         "test_network_export.py", "test_caps.py", "test_reconstruction.py", "test_bench.py"]
 
 # Left out: it waits at most 60 s for a bench subprocess's first job, which a
 # loaded 2-core machine (or a cold compile) can exceed; it tests Ctrl-C, not the
@@ -46,6 +46,7 @@ FLAKY = ["tests/core/test_bench.py::test_ctrl_c_keeps_the_finished_jobs"]
 
 K, T, R, P, S, C = ("_kernels.py", "topology.py", "runner.py", "params.py", "sources.py",
                     "cli.py")
+CP = "caps.py"
 
 MUTANTS = [
     # ---- the seven faults of issue 16 that the suite used to miss
@@ -162,6 +163,14 @@ MUTANTS = [
     ("S5", S, "            self._thin = self.local_spacing > lfs",
      "            self._thin = self.local_spacing > 10 * lfs",
      "a point is not a 1-sample only where its spacing is ten times the LFS"),
+    # ---- a closed cloud's unsampled flat faces (session 18)
+    ("CP1", CP, "if min(up, down) >= OTHER_SIDE_MAX or max(up, down) <= ONE_SIDE_MIN:",
+     "if False:", "a loop the surface meets from both sides, or neither, is filled"),
+    ("CP2", CP, "if _inside(poly, np.stack([Z @ u, Z @ v], axis=1)).any():",
+     "if False:", "a loop with samples inside it is filled"),
+    ("CP3", R, "if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, \"capped\"):",
+     "if p.cloud_caps and not bare and hasattr(source, \"capped\"):",
+     "an open surface's cloud (--open) is filled too"),
     # ---- params
     ("P1", P,
      "                    if not isinstance(v, bool):\n                        raise",
