@@ -231,6 +231,11 @@ def cmd_run(args) -> int:
         if args.report:
             atomic_write_text(args.report, json.dumps(report, indent=2) + "\n")
         print(result.verdict())
+        caps = report["input"].get("caps") or {}
+        if caps.get("points"):
+            n = caps["loops"]
+            print(f"  filled: {n} flat face{'' if n == 1 else 's'} the cloud left unsampled "
+                  f"({caps['points']:,} points; --open keeps a cloud's loops open)")
         if not result.converged and result.diagnosis:
             d = result.diagnosis
             print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "

@@ -1,5 +1,7 @@
 """A closed cloud's unsampled flat faces are found and filled (soam_core.caps), and nothing else is."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -115,3 +117,17 @@ def test_the_paper_presets_do_not_fill():
 
     assert PRESETS["paper"].cloud_caps is False and PRESETS["jsoam"].cloud_caps is False
     assert SOAMParams().cloud_caps is True
+
+
+def test_the_command_line_says_what_it_filled_and_open_keeps_the_loops(tmp_path, capsys):
+    from soam_core.cli import main
+
+    f = tmp_path / "cylinder.xyz"
+    np.savetxt(f, cylinder())
+    rc = main(["run", str(f), "--max-signals", "3000000"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "converged after" in out and "χ = 2" in out
+    assert re.search(r"filled: 2 flat faces the cloud left unsampled \(\d[\d,]* points", out)
+    rc = main(["run", str(f), "--open", "--max-signals", "300000"])
+    out = capsys.readouterr().out
+    assert "filled:" not in out and "2 boundary loops" in out
