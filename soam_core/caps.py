@@ -12,7 +12,9 @@ that can only be the rim of a flat face stands for one:
   seen in their own best-fit plane, leave an angular gap of more than 120° around them;
 * they form **one closed, planar loop**: boundary points linked to those within 2.5
   times their local spacing, the piece lying on a plane (least over summed eigenvalue of
-  its scatter below 0.01) and going round its centre (no angular gap above 60°);
+  its scatter below 0.01) and going round its centre (no angular gap above 60°), star-shaped
+  about it (taken in their order round the centre, consecutive points are within 2.5 local
+  spacings of each other, as linked points are, so that order is the rim's own);
 * the surface meets it **from one side only**: of the samples next to the loop (among
   its samples' 16 nearest; at least 8 of them), more than 30 % lie beyond half a spacing
   on one side of its plane and fewer than 2 % on the other.  A loop of samples round a tube (a mesh made of rings, like the heptoroid's) has
@@ -107,11 +109,13 @@ def _inside(poly: np.ndarray, Z: np.ndarray) -> np.ndarray:
 
 
 def _loop_polygon(X: np.ndarray, centre: np.ndarray, normal: np.ndarray):
-    """The loop's points in its plane, sorted by angle about the centre: ``(poly, u, v)``."""
+    """The loop's points in its plane, sorted by angle about the centre: ``(poly, u, v,
+    order)``, ``order`` the rows of ``X`` in that order."""
     u, v = _plane_axes(normal)
     Y = X - centre
     uv = np.stack([Y @ u, Y @ v], axis=1)
-    return uv[np.argsort(np.arctan2(uv[:, 1], uv[:, 0]), kind="stable")], u, v
+    order = np.argsort(np.arctan2(uv[:, 1], uv[:, 0]), kind="stable")
+    return uv[order], u, v, order
 
 
 def find_caps(P: np.ndarray, tree: cKDTree, spacing: np.ndarray) -> list[Cap]:
@@ -141,13 +145,20 @@ def find_caps(P: np.ndarray, tree: cKDTree, spacing: np.ndarray) -> list[Cap]:
         if ev[0] >= PLANAR_SHARE * ev.sum():
             continue
         normal = vec[:, 0]
-        poly, u, v = _loop_polygon(X, centre, normal)
+        poly, u, v, order = _loop_polygon(X, centre, normal)
         ang = np.arctan2(poly[:, 1], poly[:, 0])
         if np.diff(np.concatenate([ang, ang[:1] + 2 * np.pi])).max() > np.radians(LOOP_GAP_DEGREES):
             continue
         hs = float(np.median(spacing[mem]))
         radius = float(np.median(np.linalg.norm(poly, axis=1)))
         if radius <= MIN_RADIUS_SPACINGS * hs:
+            continue
+        # star-shaped about its centre: then the order round the centre is the order along
+        # the rim, and the polygon it makes is the face (a U-shaped rim is not, and its
+        # polygon would cross itself and spill outside the face)
+        step = np.linalg.norm(np.diff(np.vstack([poly, poly[:1]]), axis=0), axis=1)
+        s_o = spacing[mem][order]
+        if (step > LINK_SPACINGS * np.maximum(s_o, np.roll(s_o, -1))).any():
             continue
         around = np.setdiff1d(tree.query(X, k=k + 1, workers=-1)[1].ravel(), mem)
         if len(around) < 8:  # nothing next to the loop but itself: no side to judge
@@ -173,7 +184,7 @@ def cap_points(P: np.ndarray, caps: list[Cap]) -> np.ndarray:
     loop on its plane and at least 0.75 spacings from its samples."""
     out = [np.zeros((0, 3))]
     for cap in caps:
-        poly, u, v = _loop_polygon(P[cap.members], cap.centre, cap.normal)
+        poly, u, v, _ = _loop_polygon(P[cap.members], cap.centre, cap.normal)
         h = cap.spacing
         m = int(np.ceil(np.abs(poly).max() / h)) + 1
         i, j = np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1))

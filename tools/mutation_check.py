@@ -168,6 +168,8 @@ MUTANTS = [
      "if False:", "a loop the surface meets from both sides, or neither, is filled"),
     ("CP2", CP, "if _inside(poly, np.stack([Z @ u, Z @ v], axis=1)).any():",
      "if False:", "a loop with samples inside it is filled"),
+    ("CP4", CP, "if (step > LINK_SPACINGS * np.maximum(s_o, np.roll(s_o, -1))).any():",
+     "if False:", "a loop that is not star-shaped about its centre is filled (its polygon crosses itself)"),
     ("CP3", R, "if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, \"capped\"):",
      "if p.cloud_caps and not bare and hasattr(source, \"capped\"):",
      "an open surface's cloud (--open) is filled too"),

@@ -66,6 +66,32 @@ def test_the_two_unsampled_ends_of_a_cylinder_are_found_and_filled_on_their_plan
     assert np.abs(capped.normals[src.n_points:, 2]).min() > 0.95
 
 
+def prism(outline, height=3.0, h=0.1):
+    """A closed prism over the polygon ``outline`` (its 2-D corners), sampled at spacing ``h``
+    on its side only: its two flat ends, rims and nothing inside."""
+    O = np.asarray(outline, dtype=float)
+    ring = []
+    for a, b in zip(O, np.roll(O, -1, axis=0)):
+        n = max(1, int(round(np.linalg.norm(b - a) / h)))
+        ring.append(a + (np.arange(n) / n)[:, None] * (b - a))
+    ring = np.vstack(ring)
+    rows = int(round(height / h))
+    return np.vstack([np.hstack([ring, np.full((len(ring), 1), j * height / rows)])
+                      for j in range(rows + 1)])
+
+
+U_OUTLINE = [(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)]
+
+
+def test_a_square_prisms_unsampled_ends_are_filled():
+    src = PointSetSource(prism([(0, 0), (2, 0), (2, 2), (0, 2)]), estimate_normals=True)
+    caps = find_caps(src.points, src.tree, src.local_spacing)
+    assert len(caps) == 2 and all(abs(c.normal[2]) > 0.99 for c in caps)
+    fill = cap_points(src.points, caps)
+    lo, hi = src.points[:, :2].min(0), src.points[:, :2].max(0)
+    assert ((fill[:, :2] > lo) & (fill[:, :2] < hi)).all()   # inside the square
+
+
 def coarse_ends(k=3):
     """The cylinder whose ends are sampled, ``k`` times more sparsely than its side."""
     g = np.arange(-1.0, 1.0 + 1e-9, 0.1 * k)
@@ -85,9 +111,10 @@ def plate_with_hole(h=0.1, half=3.0, hole=1.0):
     return np.stack([X[keep], Y[keep], np.zeros(keep.sum())], 1)
 
 
-@pytest.mark.parametrize("points", [cylinder(caps="full"), coarse_ends(), torus(), plate_with_hole()],
+@pytest.mark.parametrize("points", [cylinder(caps="full"), coarse_ends(), torus(), plate_with_hole(),
+                                    prism(U_OUTLINE)],
                          ids=["sampled ends", "sparsely sampled ends", "torus of rings",
-                              "flat plate with a hole"])
+                              "flat plate with a hole", "U-shaped ends (not star-shaped)"])
 def test_a_loop_that_is_not_an_unsampled_face_is_left_alone(points):
     src = PointSetSource(points, estimate_normals=True)
     assert find_caps(src.points, src.tree, src.local_spacing) == []
