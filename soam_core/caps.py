@@ -98,14 +98,18 @@ def _plane_axes(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _inside(poly: np.ndarray, Z: np.ndarray) -> np.ndarray:
     """(m,) bool: whether the 2-D points ``Z`` lie inside the closed polygon ``poly``
-    (even-odd rule)."""
-    x, y = Z[:, 0][:, None], Z[:, 1][:, None]
+    (even-odd rule), in chunks so that a long loop and many points stay small in memory."""
     x0, y0 = poly[:, 0][None, :], poly[:, 1][None, :]
     x1, y1 = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
-    crosses = (y0 > y) != (y1 > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-    return (crosses & (x < xc)).sum(axis=1) % 2 == 1
+    out = np.zeros(len(Z), dtype=bool)
+    step = max(1, 4_000_000 // max(len(poly), 1))
+    for s in range(0, len(Z), step):
+        x, y = Z[s:s + step, 0][:, None], Z[s:s + step, 1][:, None]
+        crosses = (y0 > y) != (y1 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        out[s:s + step] = (crosses & (x < xc)).sum(axis=1) % 2 == 1
+    return out
 
 
 def _loop_polygon(X: np.ndarray, centre: np.ndarray, normal: np.ndarray):
