@@ -23,7 +23,7 @@ that can only be the rim of a flat face stands for one:
   the loop, and its radius exceeds 1.5 spacings (smaller gaps the disks already close).
 
 Such a loop is filled with points of a hexagonal grid at its own spacing, inside it on
-its plane and at least 0.75 spacings from it; the normals are then estimated with those
+its plane and at least half a spacing from its samples; the normals are then estimated with those
 points as with the others.  Only clouds of closed surfaces are filled (not with
 ``--open``, where a loop may be the surface's own border), and only those whose normals
 are estimated from the points.
@@ -60,8 +60,10 @@ MIN_RADIUS_SPACINGS = 1.5
 #: a loop is empty when no sample on its plane inside it lies farther than this many
 #: spacings from its own samples
 INSIDE_CLEAR_SPACINGS = 1.5
-#: fill points keep at least this many spacings from the loop's samples
-FILL_CLEAR_SPACINGS = 0.75
+#: fill points keep at least this many spacings from the loop's samples: nearer, one would
+#: stand where a rim sample already does; kept farther, the band between rim and fill would
+#: be sparser than the sample (0.75 left one of scorpion's soles open in seed 4 of 0-5)
+FILL_CLEAR_SPACINGS = 0.5
 
 
 @dataclass(frozen=True)
@@ -185,7 +187,7 @@ def find_caps(P: np.ndarray, tree: cKDTree, spacing: np.ndarray) -> list[Cap]:
 
 def cap_points(P: np.ndarray, caps: list[Cap]) -> np.ndarray:
     """(m, 3) points filling each cap: a hexagonal grid at the loop's spacing, inside the
-    loop on its plane and at least 0.75 spacings from its samples."""
+    loop on its plane and at least :data:`FILL_CLEAR_SPACINGS` from its samples."""
     out = [np.zeros((0, 3))]
     for cap in caps:
         poly, u, v, _ = _loop_polygon(P[cap.members], cap.centre, cap.normal)

@@ -57,13 +57,17 @@ def test_the_two_unsampled_ends_of_a_cylinder_are_found_and_filled_on_their_plan
     assert on_end.max() < 1e-6
     assert np.hypot(fill[:, 0] - caps[0].centre[0], fill[:, 1] - caps[0].centre[1]).max() < rad
     # about the ends' area at the rim's spacing (a hexagonal grid of that spacing)
-    per_end = 2 * np.pi * (rad - 0.75 * caps[0].spacing) ** 2 / (np.sqrt(3) * caps[0].spacing ** 2)
+    from soam_core.caps import FILL_CLEAR_SPACINGS as c
+
+    per_end = 2 * np.pi * (rad - c * caps[0].spacing) ** 2 / (np.sqrt(3) * caps[0].spacing ** 2)
     assert 1.5 * per_end < len(fill) < 2.5 * per_end
     capped = src.capped()
     assert capped.n_points == src.n_points + len(fill) and capped.normals_estimated
     assert src.describe()["caps"] == {"loops": 2, "points": len(fill)}
-    # the fill's estimated normals are the ends' normals
-    assert np.abs(capped.normals[src.n_points:, 2]).min() > 0.95
+    # the fill's estimated normals are the ends' normals (tilted a little next to the rim,
+    # a 90° crease, as any sample there)
+    nz = np.abs(capped.normals[src.n_points:, 2])
+    assert np.median(nz) > 0.99 and nz.min() > 0.8
 
 
 def prism(outline, height=3.0, h=0.1):
