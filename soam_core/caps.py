@@ -79,16 +79,13 @@ class Cap:
 
 def _edge_points(P: np.ndarray, tree: cKDTree, k: int) -> np.ndarray:
     """(n,) bool: the samples whose k nearest leave an angular gap of more than
-    :data:`EDGE_GAP_DEGREES` around them in their best-fit plane."""
+    :data:`EDGE_GAP_DEGREES` around them in their best-fit plane (the normal fit's own
+    gap test, :meth:`~soam_core.sources.PointSetSource._max_gap`)."""
+    from .sources import PointSetSource as PS
+
     k = min(k, len(P) - 1)
-    nn = tree.query(P, k=k + 1, workers=-1)[1][:, 1:]
-    Q = P[nn] - P[:, None, :]
-    Qc = Q - Q.mean(axis=1, keepdims=True)
-    vec = np.linalg.eigh(np.einsum("nki,nkj->nij", Qc, Qc))[1]
-    t1, t2 = vec[:, :, 2], vec[:, :, 1]
-    a = np.sort(np.arctan2((Q * t2[:, None, :]).sum(-1), (Q * t1[:, None, :]).sum(-1)), axis=1)
-    gap = np.diff(np.concatenate([a, a[:, :1] + 2 * np.pi], axis=1), axis=1).max(axis=1)
-    return gap > np.radians(EDGE_GAP_DEGREES)
+    Q = P[tree.query(P, k=k + 1, workers=-1)[1][:, 1:]] - P[:, None, :]
+    return PS._max_gap(PS._scatter_eig(Q)[1], Q) > np.radians(EDGE_GAP_DEGREES)
 
 
 def _plane_axes(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -199,20 +199,22 @@ class PointSetSource(Source):
         :mod:`soam_core.caps`) filled with points at the loop's spacing, and the normals
         estimated again with them; or this one itself, when it has no such loop or its
         normals are not estimated from its points.  Found on first use and kept (about a
-        second for 50,000 points)."""
+        second for 50,000 points).  A mesh (its faces are all there) and a cloud with its
+        own normals are never looked at, and report nothing."""
+        if not (self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2):
+            return self
         if self._capped is None:
-            self._capped = self
-            if self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2:
-                from .caps import cap_points, find_caps
+            from .caps import cap_points, find_caps
 
-                self.caps = tuple(find_caps(self.points, self.tree, self.local_spacing))
-                extra = cap_points(self.points, list(self.caps)) if self.caps else None
-                if extra is not None and len(extra):
-                    c = PointSetSource(np.vstack([self.points, extra]), name=self.name,
-                                       dim_hint=self.dim_hint, reference=self.reference,
-                                       normalise=False, estimate_normals=True)
-                    c.scale, c.offset = self.scale, self.offset
-                    self._capped = c
+            self._capped = self
+            self.caps = tuple(find_caps(self.points, self.tree, self.local_spacing))
+            extra = cap_points(self.points, list(self.caps)) if self.caps else None
+            if extra is not None and len(extra):
+                c = PointSetSource(np.vstack([self.points, extra]), name=self.name,
+                                   dim_hint=self.dim_hint, reference=self.reference,
+                                   normalise=False, estimate_normals=True)
+                c.scale, c.offset = self.scale, self.offset
+                self._capped = c
         return self._capped
 
     #: a point's weight is at most this many times the median weight, so that
@@ -728,10 +730,6 @@ class MeshSource(PointSetSource):
             np.cumsum(np.bincount(e[:, 0], minlength=self.n_points), out=indptr[1:])
             self._ring = (indptr, np.ascontiguousarray(e[:, 1]))
         return self._ring
-
-    def capped(self) -> MeshSource:
-        """A mesh's faces are all there: nothing to fill."""
-        return self
 
     def sample_full(self, n, rng, jitter=0.0, weighted=False, spread=0.0, vertex_jitter=0.0,
                     lift=0.0, normal_scale=0.0):
