@@ -1,0 +1,147 @@
+"""Scan-like clouds: fresh random points on each development mesh, bare, with the defaults.
+
+The development benchmark's ``cloud`` mode (``benchmarks/dev_meshes.py``) gives SOAM a mesh's
+own vertices with the faces and normals taken away.  A modeller puts those vertices where the
+detail is (a thin part gets its few vertices along its edges, the heptoroid's lie on rings 6 to
+7 times further apart than their spacing along a ring), which a scanner does not do.  This
+benchmark gives each mesh of the catalogue as a cloud drawn the way a scan samples a surface:
+``--density`` times as many points as the mesh has vertices, uniform by area on its triangles
+(seeded: the same seed gives the same cloud and the same run), bare (no faces, no normals;
+the defaults estimate the normals from the points), judged by the mesh's own χ and
+orientability.  Printed: a progress line, the table per mesh and the rates (runs homeomorphic,
+false certificates, and apart for the meshes at most 30 % of whose vertices are not a 1-sample,
+column ``ε ≥ 1``: the share of the cloud's points whose local spacing exceeds the
+mesh's local feature size at the nearest vertex, as the development table measures the
+vertices).  ``--out`` gets ``results.json`` and
+``table.md``, rewritten as runs finish.
+
+    python benchmarks/scan_clouds.py [--meshes ../shared/meshes] [--density 3] [--seeds 3|S1,..]
+                                     [--max-signals 10000000] [--workers 2] [--only a,b]
+                                     [--set NAME=VALUE ...] [--out scan_clouds_out]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from dev_meshes import load_catalogue, table  # noqa: E402
+from soam_core.bench import BenchUsageError, parse_one_set, parse_seeds  # noqa: E402
+from soam_core.export import atomic_write_text  # noqa: E402
+from soam_core.params import preset  # noqa: E402
+
+
+def scan_points(mesh, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) points uniform by area on the triangles of ``mesh`` (a
+    :class:`~soam_core.sources.MeshSource`), in its working coordinates."""
+    from soam_core.sources import _blend, _triangle_weights
+
+    area = mesh.triangle_areas(0.0)
+    f = np.minimum(np.searchsorted(np.cumsum(area) / area.sum(), rng.random(n), side="right"),
+                   len(area) - 1)
+    F = mesh.faces[f]
+    return _blend(mesh.points, _triangle_weights(rng, n), F[:, 0], F[:, 1], F[:, 2])
+
+
+def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict) -> dict:
+    """One run: the scan-like cloud of the mesh at ``path`` for ``seed``, with the defaults
+    and ``sets``; the row the table reads."""
+    from soam_core import SOAMParams, load_input
+    from soam_core.runner import advance, finish_run, start_run
+    from soam_core.sources import PointSetSource
+
+    t = time.perf_counter()
+    mesh = load_input(path)  # with its local feature size, for the column ε ≥ 1
+    n = max(10, int(round(density * mesh.n_points)))
+    # the cloud's own generator: the run's seed stays the run's (``start_run``)
+    P = scan_points(mesh, n, np.random.default_rng([seed, 7]))
+    cloud = PointSetSource(P, name=Path(path).name, dim_hint=2, reference=mesh.reference,
+                           estimate_normals=True)
+    # not a 1-sample: the cloud's local spacing (in the mesh's frame, which P is drawn in)
+    # above the local feature size at the nearest vertex (LFS is 1-Lipschitz)
+    near = mesh.tree.query(P, k=1, workers=-1)[1]
+    thin = float(np.mean(cloud.local_spacing / cloud.scale > mesh.lfs[near]))
+    st = start_run(cloud, SOAMParams(**sets), seed=seed, max_signals=max_signals)
+    advance(st)
+    res = finish_run(st)
+    rep = res.report()
+    ref = rep["reference"]
+    return {"mesh": Path(path).stem, "mode": f"scan ×{density:g}", "seed": seed,
+            "status": "ok", "points": n, "undersampled": thin, "converged": bool(res.converged),
+            "homeomorphic": bool(res.homeomorphic), "signals": int(rep["signals"]),
+            "units": int(rep["units"]), "euler": rep["euler"], "orientable": rep["orientable"],
+            "ref_euler": ref["euler"], "ref_orientable": ref["orientable"],
+            "symptom": (rep.get("diagnosis") or {}).get("symptom"),
+            "seconds": round(time.perf_counter() - t, 1)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"))
+    ap.add_argument("--density", type=float, default=3.0,
+                    help="points per mesh vertex (default 3)")
+    ap.add_argument("--seeds", default="3", metavar="N|S1,S2,...",
+                    help="number of seeds (0 .. N-1) or an explicit list (default: 3)")
+    ap.add_argument("--max-signals", type=lambda s: int(float(s)), default=10_000_000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", default="", help="comma-separated mesh names")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--out", default="scan_clouds_out")
+    a = ap.parse_args(argv)
+    if not a.density > 0:
+        ap.error(f"--density {a.density:g}: must be above 0")
+    try:
+        seeds = parse_seeds(a.seeds)
+        sets = dict(parse_one_set(a.set, preset("default")))
+    except BenchUsageError as e:
+        ap.error(str(e))
+    folder = Path(a.meshes)
+    cat = load_catalogue(folder, [s for s in a.only.split(",") if s] or None)
+    mode = f"scan ×{a.density:g}"
+    jobs = [(str(folder / f"{c['name']}.ply"), s) for c in
+            sorted(cat, key=lambda c: -c.get("vertices", 0)) for s in seeds]
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {"settings": (", ".join(f"{k}={v}" for k, v in sets.items()) or "defaults")
+            + f"; {a.density:g} points per vertex", "max_signals": a.max_signals,
+            "total": len(jobs)}
+    rows: list[dict] = []
+    t0 = time.time()
+
+    def write() -> str:
+        meta.update(done=len(rows), wall=time.time() - t0)
+        for c in cat:  # the clouds' own share, the mean over their seeds
+            v = [r["undersampled"] for r in rows if r["mesh"] == c["name"]]
+            c["undersampled"] = float(np.mean(v)) if v else None
+        text = table(rows, cat, [mode], seeds, meta).replace("of the vertices", "of the points")
+        atomic_write_text(out / "table.md", text)
+        atomic_write_text(out / "results.json", json.dumps(rows, indent=1))
+        return text
+
+    with ProcessPoolExecutor(max_workers=max(1, a.workers)) as pool:
+        futs = [pool.submit(run_one, p, s, a.density, a.max_signals, sets) for p, s in jobs]
+        for f in as_completed(futs):
+            rows.append(f.result())
+            ok = sum(1 for r in rows if r["homeomorphic"])
+            el = time.time() - t0
+            print(f"\r{len(rows)}/{len(jobs)} runs, {ok} homeomorphic, {el:.0f} s, "
+                  f"eta {el / len(rows) * (len(jobs) - len(rows)):.0f} s   ", end="",
+                  file=sys.stderr, flush=True)
+            write()
+    print(file=sys.stderr)
+    print(write())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
