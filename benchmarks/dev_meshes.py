@@ -112,7 +112,8 @@ def is_false_certificate(row: dict) -> bool:
 
 
 def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
-          meta: dict) -> str:
+          meta: dict, sample: str = "vertices") -> str:
+    """The table per mesh and the rates; ``sample`` names what column ``ε ≥ 1`` counts."""
     by = {}
     for r in rows:
         by.setdefault((r["mesh"], r["mode"]), []).append(r)
@@ -148,7 +149,7 @@ def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
                      + (f"; {failed} job(s) failed" if failed else ""))
         share = {c["name"]: c.get("undersampled") for c in cat}
         parts = []
-        for label, keep in ((f"ε ≥ 1 on at most {100 * SPARSE_SHARE:.0f} % of the vertices",
+        for label, keep in ((f"ε ≥ 1 on at most {100 * SPARSE_SHARE:.0f} % of the {sample}",
                              lambda v: v is not None and v <= SPARSE_SHARE),
                             ("on more", lambda v: v is not None and v > SPARSE_SHARE)):
             sub = [r for r in rs if keep(share.get(r["mesh"]))]
@@ -162,17 +163,23 @@ def table(rows: list[dict], cat: list[dict], modes: list[str], seeds: list[int],
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def add_run_arguments(ap: argparse.ArgumentParser, out: str) -> None:
+    """The options every benchmark over the catalogue takes: the folder, seeds, budget,
+    workers, a subset, parameter overrides and the output folder (default ``out``)."""
     ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"))
-    ap.add_argument("--modes", default=",".join(MODES))
     ap.add_argument("--seeds", default="3", metavar="N|S1,S2,...",
                     help="number of seeds (0 .. N-1) or an explicit list (default: 3)")
     ap.add_argument("--max-signals", type=lambda s: int(float(s)), default=10_000_000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="", help="comma-separated mesh names")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument("--out", default="dev_meshes_out")
+    ap.add_argument("--out", default=out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--modes", default=",".join(MODES))
+    add_run_arguments(ap, "dev_meshes_out")
     a = ap.parse_args(argv)
     folder = Path(a.meshes)
     modes = [m for m in a.modes.split(",") if m]

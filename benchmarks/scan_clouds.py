@@ -9,7 +9,7 @@ benchmark gives each mesh of the catalogue as a cloud drawn the way a scan sampl
 (seeded: the same seed gives the same cloud and the same run), bare (no faces, no normals;
 the defaults estimate the normals from the points), judged by the mesh's own χ and
 orientability.  Printed: a progress line, the table per mesh and the rates (runs homeomorphic,
-false certificates, and apart for the meshes at most 30 % of whose vertices are not a 1-sample,
+false certificates, and apart for the meshes at most 30 % of whose points are not a 1-sample,
 column ``ε ≥ 1``: the share of the cloud's points whose local spacing exceeds the
 mesh's local feature size at the nearest vertex, as the development table measures the
 vertices).  ``--out`` gets ``results.json`` and
@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from dev_meshes import load_catalogue, table  # noqa: E402
+from dev_meshes import add_run_arguments, load_catalogue, table  # noqa: E402
 from soam_core.bench import BenchUsageError, parse_one_set, parse_seeds  # noqa: E402
 from soam_core.export import atomic_write_text  # noqa: E402
 from soam_core.params import preset  # noqa: E402
@@ -87,16 +87,9 @@ def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict) 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--meshes", default=str(ROOT.parent / "shared" / "meshes"))
     ap.add_argument("--density", type=float, default=3.0,
                     help="points per mesh vertex (default 3)")
-    ap.add_argument("--seeds", default="3", metavar="N|S1,S2,...",
-                    help="number of seeds (0 .. N-1) or an explicit list (default: 3)")
-    ap.add_argument("--max-signals", type=lambda s: int(float(s)), default=10_000_000)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--only", default="", help="comma-separated mesh names")
-    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument("--out", default="scan_clouds_out")
+    add_run_arguments(ap, "scan_clouds_out")
     a = ap.parse_args(argv)
     if not a.density > 0:
         ap.error(f"--density {a.density:g}: must be above 0")
@@ -123,7 +116,7 @@ def main(argv=None) -> int:
         for c in cat:  # the clouds' own share, the mean over their seeds
             v = [r["undersampled"] for r in rows if r["mesh"] == c["name"]]
             c["undersampled"] = float(np.mean(v)) if v else None
-        text = table(rows, cat, [mode], seeds, meta).replace("of the vertices", "of the points")
+        text = table(rows, cat, [mode], seeds, meta, sample="points")
         atomic_write_text(out / "table.md", text)
         atomic_write_text(out / "results.json", json.dumps(rows, indent=1))
         return text
