@@ -6,18 +6,20 @@ detail is (a thin part gets its few vertices along its edges, the heptoroid's li
 7 times further apart than their spacing along a ring), which a scanner does not do.  This
 benchmark gives each mesh of the catalogue as a cloud drawn the way a scan samples a surface:
 ``--density`` times as many points as the mesh has vertices, uniform by area on its triangles
-(seeded: the same seed gives the same cloud and the same run), bare (no faces, no normals;
-the defaults estimate the normals from the points), judged by the mesh's own χ and
-orientability.  Printed: a progress line, the table per mesh and the rates (runs homeomorphic,
-false certificates, and apart for the meshes at most 30 % of whose points are not a 1-sample,
-column ``ε ≥ 1``: the share of the cloud's points whose local spacing exceeds the
-mesh's local feature size at the nearest vertex, as the development table measures the
-vertices).  ``--out`` gets ``results.json`` and
-``table.md``, rewritten as runs finish.
+(seeded: the same seed gives the same cloud and the same run), bare (no faces, no normals; the
+defaults estimate the normals from the points), judged by the mesh's own χ and orientability.
+``--noise F`` moves every point by Gaussian noise (isotropic, of standard deviation F times the
+clean cloud's median spacing to its nearest other point), as a scanner's depth noise does,
+drawn from the cloud's generator after the points.  Printed: a progress line, the table per mesh
+and the rates (runs homeomorphic, false certificates, and apart for the meshes at most 30 % of
+whose points are not a 1-sample, column ``ε ≥ 1``: the share of the cloud's points whose local
+spacing exceeds the mesh's local feature size at the nearest vertex, as the development table
+measures the vertices). ``--out`` gets ``results.json`` and ``table.md``, rewritten as runs
+finish.
 
-    python benchmarks/scan_clouds.py [--meshes ../shared/meshes] [--density 3] [--seeds 3|S1,..]
-                                     [--max-signals 10000000] [--workers 2] [--only a,b]
-                                     [--set NAME=VALUE ...] [--out scan_clouds_out]
+    python benchmarks/scan_clouds.py [--meshes ../shared/meshes] [--density 3] [--noise 0]
+                                     [--seeds 3|S1,..] [--max-signals 10000000] [--workers 2]
+                                     [--only a,b] [--set NAME=VALUE ...] [--out scan_clouds_out]
 """
 
 from __future__ import annotations
@@ -53,9 +55,25 @@ def scan_points(mesh, n: int, rng: np.random.Generator) -> np.ndarray:
     return _blend(mesh.points, _triangle_weights(rng, n), F[:, 0], F[:, 1], F[:, 2])
 
 
-def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict) -> dict:
-    """One run: the scan-like cloud of the mesh at ``path`` for ``seed``, with the defaults
-    and ``sets``; the row the table reads."""
+def noisy(P: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
+    """``P`` moved by isotropic Gaussian noise of standard deviation ``noise`` times its
+    median nearest-other-point spacing (``P`` itself when ``noise`` is 0)."""
+    if not noise > 0:
+        return P
+    from scipy.spatial import cKDTree
+
+    d = cKDTree(P).query(P, k=2, workers=-1)[0][:, 1]
+    return P + rng.normal(0.0, noise * float(np.median(d)), P.shape)
+
+
+def mode_name(density: float, noise: float) -> str:
+    return f"scan ×{density:g}" + (f", noise {noise:g}" if noise > 0 else "")
+
+
+def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict,
+            noise: float = 0.0) -> dict:
+    """One run: the scan-like cloud of the mesh at ``path`` for ``seed`` (``noise``: see
+    :func:`noisy`), with the defaults and ``sets``; the row the table reads."""
     from soam_core import SOAMParams, load_input
     from soam_core.runner import advance, finish_run, start_run
     from soam_core.sources import PointSetSource
@@ -64,7 +82,8 @@ def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict) 
     mesh = load_input(path)  # with its local feature size, for the column ε ≥ 1
     n = max(10, int(round(density * mesh.n_points)))
     # the cloud's own generator: the run's seed stays the run's (``start_run``)
-    P = scan_points(mesh, n, np.random.default_rng([seed, 7]))
+    rng = np.random.default_rng([seed, 7])
+    P = noisy(scan_points(mesh, n, rng), noise, rng)
     cloud = PointSetSource(P, name=Path(path).name, dim_hint=2, reference=mesh.reference,
                            estimate_normals=True)
     # not a 1-sample: the cloud's local spacing (in the mesh's frame, which P is drawn in)
@@ -76,7 +95,7 @@ def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict) 
     res = finish_run(st)
     rep = res.report()
     ref = rep["reference"]
-    return {"mesh": Path(path).stem, "mode": f"scan ×{density:g}", "seed": seed,
+    return {"mesh": Path(path).stem, "mode": mode_name(density, noise), "seed": seed,
             "status": "ok", "points": n, "undersampled": thin, "converged": bool(res.converged),
             "homeomorphic": bool(res.homeomorphic), "signals": int(rep["signals"]),
             "units": int(rep["units"]), "euler": rep["euler"], "orientable": rep["orientable"],
@@ -89,10 +108,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--density", type=float, default=3.0,
                     help="points per mesh vertex (default 3)")
+    ap.add_argument("--noise", type=float, default=0.0,
+                    help="Gaussian noise on the points, in units of their median spacing "
+                         "(default 0)")
     add_run_arguments(ap, "scan_clouds_out")
     a = ap.parse_args(argv)
     if not a.density > 0:
         ap.error(f"--density {a.density:g}: must be above 0")
+    if not 0 <= a.noise < 10:
+        ap.error(f"--noise {a.noise:g}: must be at least 0 and below 10")
     try:
         seeds = parse_seeds(a.seeds)
         sets = dict(parse_one_set(a.set, preset("default")))
@@ -100,13 +124,15 @@ def main(argv=None) -> int:
         ap.error(str(e))
     folder = Path(a.meshes)
     cat = load_catalogue(folder, [s for s in a.only.split(",") if s] or None)
-    mode = f"scan ×{a.density:g}"
+    mode = mode_name(a.density, a.noise)
     jobs = [(str(folder / f"{c['name']}.ply"), s) for c in
             sorted(cat, key=lambda c: -c.get("vertices", 0)) for s in seeds]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"settings": (", ".join(f"{k}={v}" for k, v in sets.items()) or "defaults")
-            + f"; {a.density:g} points per vertex", "max_signals": a.max_signals,
+            + f"; {a.density:g} points per vertex"
+            + (f", noise {a.noise:g} of their spacing" if a.noise > 0 else ""),
+            "max_signals": a.max_signals,
             "total": len(jobs)}
     rows: list[dict] = []
     t0 = time.time()
@@ -122,7 +148,7 @@ def main(argv=None) -> int:
         return text
 
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as pool:
-        futs = [pool.submit(run_one, p, s, a.density, a.max_signals, sets) for p, s in jobs]
+        futs = [pool.submit(run_one, p, s, a.density, a.max_signals, sets, a.noise) for p, s in jobs]
         for f in as_completed(futs):
             rows.append(f.result())
             ok = sum(1 for r in rows if r["homeomorphic"])

@@ -748,6 +748,55 @@ def test_dev_meshes_measures_where_the_vertices_are_not_a_1_sample(data_dir):
             "on more (1 mesh): 0 of 1 (0.0 %)") in text
 
 
+def test_scan_clouds_draws_by_area_and_moves_the_points_by_seeded_noise_of_their_spacing():
+    """A scan-like cloud follows the surface's area, not where the vertices are (half its
+    points on each half of the unevenly meshed square, whose fine half holds 97 % of the
+    vertices); ``--noise`` moves each point by a Gaussian of that share of the clean cloud's
+    median spacing; the same generator gives the same cloud, and no noise leaves it as
+    drawn."""
+    sc = _benchmark("scan_clouds")
+    mesh = MeshSource(*_uneven_plane_mesh())
+    P = sc.scan_points(mesh, 20_000, np.random.default_rng(0))
+    x_mid = 0.5 * (mesh.points[:, 0].min() + mesh.points[:, 0].max())
+    assert np.mean(mesh.points[:, 0] < x_mid) > 0.95
+    assert np.mean(P[:, 0] < x_mid) == pytest.approx(0.5, abs=0.02)
+    assert np.abs(P[:, 2] - mesh.points[0, 2]).max() < 1e-9  # on the triangles
+
+    from scipy.spatial import cKDTree
+
+    spacing = np.median(cKDTree(P).query(P, k=2)[0][:, 1])
+    assert sc.noisy(P, 0.0, np.random.default_rng(1)) is P
+    Q = sc.noisy(P, 0.5, np.random.default_rng(1))
+    assert (Q - P).std() == pytest.approx(0.5 * spacing, rel=0.03)
+    assert np.abs((Q - P)[:, 2]).std() > 0.3 * spacing  # off the surface too, not along it
+    np.testing.assert_array_equal(Q, sc.noisy(P, 0.5, np.random.default_rng(1)))
+    assert sc.mode_name(3, 0) == "scan ×3" and sc.mode_name(3, 0.5) == "scan ×3, noise 0.5"
+
+
+@pytest.mark.slow
+def test_a_noisy_scan_of_a_genus_2_surface_converges_to_its_topology(data_dir):
+    """A cloud as a scanner gives it (three fresh points per vertex of eight.ply, uniform by
+    area, each moved by Gaussian noise of half the points' spacing; no faces, no normals)
+    converges with the defaults to the mesh's χ and orientability, every unit stable
+    (``benchmarks/scan_clouds.py --noise 0.5``: 37 of 48 development meshes at seed 0, the
+    clean clouds' failures and two more)."""
+    sc = _benchmark("scan_clouds")
+    mesh = load_input(str(data_dir / "eight.ply"))
+    rng = np.random.default_rng([0, 7])
+    P = sc.noisy(sc.scan_points(mesh, 3 * mesh.n_points, rng), 0.5, rng)
+    cloud = PointSetSource(P, name="eight-scan", reference=mesh.reference,
+                           estimate_normals=True)
+    r = run(cloud, SOAMParams(), seed=0, max_signals=10_000_000)
+    rep = r.report()
+    assert rep["converged"], rep["diagnosis"]
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    ref = mesh.reference
+    assert (ref.euler, ref.orientable) == (-2, True)
+    assert (rep["euler"], rep["orientable"], rep["components"]) == \
+        (ref.euler, ref.orientable, ref.n_components)
+    assert rep["homeomorphic"] is True
+
+
 def test_cloud_normals_finds_the_facing_samples_of_a_thin_part():
     cn = _benchmark("cloud_normals")
     # a thin plate: two faces 0.2 apart, normals facing out; a lone far point
@@ -1011,3 +1060,4 @@ def test_the_falcon_converges_from_its_vertices_once_bridges_are_refused(data_di
     old = run(src, preset("default").replace(quad_flip="off", bridge_guard="off"), seed=2,
               max_signals=2_000_000).report()
     assert not old["converged"] and old["homeomorphic"] is not True
+
