@@ -144,6 +144,8 @@ class SOAM:
         self.lift_override = floor_lift(src, p)
         if p.cloud_caps and not self.has_boundary:
             src = src.capped()  # a closed surface's unsampled flat faces filled
+        if p.sign_repair:
+            src = src.sign_repaired()  # a noisy scan's lone flipped normals turned
         rng = self._rng()
         done = 0
         while done < max_signals:

@@ -95,6 +95,14 @@ class SOAMParams:
                                "are only on its edges) is filled with points at the loop's "
                                "spacing before the signals are drawn (not with --open, whose "
                                "loops may be the surface's own border).", live=False)
+    sign_repair: bool = _choice(False, (False, True),
+                                "Point clouds whose normals are estimated: turn round each "
+                                "normal that points against 7 or more of its 8 nearest "
+                                "samples' while those agree with one another, before the "
+                                "signals are drawn. For noisy scans (noise of the order of "
+                                "the points' spacing), whose outliers' signs the orientation "
+                                "gets wrong; off by default, since on a clean cloud such a "
+                                "point can be a thin part's far face.", live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
                                 "Finite samples that know their surface: a drawn mesh vertex "
                                 "moves to a random point of its dual cell on the mesh's own "

@@ -374,6 +374,8 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     bare = _normals_off(source, p)
     if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, "capped"):
         source = source.capped()  # a closed cloud's unsampled flat faces filled
+    if p.sign_repair and not bare and hasattr(source, "sign_repaired"):
+        source = source.sign_repaired()  # a noisy scan's lone flipped normals turned
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,

@@ -187,7 +187,59 @@ class PointSetSource(Source):
         if self._capped is not None:  # looked for (a closed cloud's run): what was filled
             extra = self._capped.n_points - self.n_points
             d["caps"] = {"loops": len(self.caps), "points": int(extra)}
+        drawn = self._capped if self._capped is not None else self
+        if drawn.sign_flips is not None:  # repaired (sign_repair): how many were turned
+            d["sign_flips"] = int(drawn.sign_flips)
         return d
+
+    #: how many normals :meth:`sign_repaired` turned round, once it was called
+    sign_flips: int | None = None
+    _repaired = None
+    #: :meth:`sign_repaired` turns a normal that disagrees with at least this many of
+    #: its 8 nearest samples' normals, when those agree with one another
+    LONE_SIGN_VOTES = 7
+    #: and looks again this many times (a pair of outliers side by side)
+    LONE_SIGN_PASSES = 3
+
+    def sign_repaired(self) -> PointSetSource:
+        """The cloud the signals are drawn from with ``sign_repair``: this one with the
+        sign of each estimated normal that stands alone turned round, or this one itself
+        when its normals are not estimated or none stands alone.  A normal stands alone
+        when it points against at least :attr:`LONE_SIGN_VOTES` of its 8 nearest samples'
+        normals (by their plain dot product) while those agree with their own mean: in a
+        noisy scan (noise of the order of the spacing) a point in the noise's tail lies
+        above all its neighbours, its edges to them are steep, and the mirror test the
+        orientation trusts (:meth:`estimate_normals`) then takes opposite normals for
+        agreeing ones.  Up to :attr:`LONE_SIGN_PASSES` passes.  Not the default: on a
+        clean cloud a point of a part thinner than the spacing can have its 8 nearest on
+        the far face, whose normals do point the other way."""
+        if not (self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2):
+            return self
+        if self._repaired is None:  # from the normals as estimated, before any smoothing
+            N = (self._given_normals if self._given_normals is not None else self.normals).copy()
+            knn = self._knn
+            flips = 0
+            for _ in range(self.LONE_SIGN_PASSES):
+                Nq = N[knn]
+                against = ((Nq * N[:, None, :]).sum(-1) < 0).sum(1)
+                together = ((Nq * Nq.mean(1)[:, None, :]).sum(-1) > 0).all(1)
+                lone = together & (against >= self.LONE_SIGN_VOTES)
+                if not lone.any():
+                    break
+                N[lone] *= -1.0
+                flips += int(lone.sum())
+            self.sign_flips = flips
+            self._repaired = self
+            if flips:
+                import copy
+
+                c = copy.copy(self)
+                c.normals = np.ascontiguousarray(N)
+                c._view, c._given_normals, c._osc, c._area_cdf, c._thin = \
+                    (0.0, 0.0), None, None, None, None
+                c._capped, c._repaired = None, c
+                self._repaired = c
+        return self._repaired
 
     #: the loops found by :meth:`capped` (:class:`~soam_core.caps.Cap`), once it was called
     caps: tuple = ()

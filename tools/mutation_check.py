@@ -173,6 +173,12 @@ MUTANTS = [
     ("CP3", R, "if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, \"capped\"):",
      "if p.cloud_caps and not bare and hasattr(source, \"capped\"):",
      "an open surface's cloud (--open) is filled too"),
+    # ---- a noisy scan's lone flipped normals (session 20)
+    ("SR1", R, "if p.sign_repair and not bare and hasattr(source, \"sign_repaired\"):",
+     "if False:", "sign_repair never reaches the signals"),
+    ("SR2", S, "                lone = together & (against >= self.LONE_SIGN_VOTES)",
+     "                lone = against >= self.LONE_SIGN_VOTES",
+     "a normal against neighbours that disagree among themselves (a crease's) is turned too"),
     # ---- params
     ("P1", P,
      "                    if not isinstance(v, bool):\n                        raise",

@@ -1061,3 +1061,103 @@ def test_the_falcon_converges_from_its_vertices_once_bridges_are_refused(data_di
               max_signals=2_000_000).report()
     assert not old["converged"] and old["homeomorphic"] is not True
 
+
+def _estimated(P):
+    return PointSetSource(np.asarray(P, dtype=float), normalise=False, estimate_normals=True)
+
+
+def test_sign_repair_turns_a_lone_flipped_normal_and_leaves_the_cloud_as_it_was():
+    """``sign_repair``: a normal pointing against all its 8 nearest, which agree with one
+    another, is turned round in the cloud the signals are drawn from; the cloud itself keeps
+    its normals, and a cloud with none standing alone is its own repair."""
+    rng = np.random.default_rng(0)
+    g = np.stack(np.meshgrid(np.arange(15.0), np.arange(15.0)), -1).reshape(-1, 2)
+    src = _estimated(np.c_[g, 0.05 * rng.standard_normal(len(g))])
+    assert src.sign_repaired() is src and src.sign_flips == 0
+    src = _estimated(np.c_[g, 0.05 * rng.standard_normal(len(g))])
+    up = np.sign(src.normals[:, 2].mean())
+    assert (src.normals[:, 2] * up > 0.9).all()
+    lone = 7 * 15 + 7  # the middle of the grid
+    src.normals[lone] *= -1.0  # as the orientation left a noisy scan's outlier
+    fixed = src.sign_repaired()
+    assert fixed is not src and src.sign_flips == 1
+    assert (fixed.normals[:, 2] * up > 0.9).all()
+    assert src.normals[lone, 2] * up < 0  # the source as it was
+    assert fixed.sign_repaired() is fixed
+    assert src.describe()["sign_flips"] == 1
+
+
+def test_sign_repair_leaves_a_thin_plates_opposite_faces_alone():
+    """Two faces 0.3 apart at spacing 1, normals pointing out: each point's 8 nearest hold
+    its own face's neighbours as well as the far face's, so none stands alone."""
+    g = np.stack(np.meshgrid(np.arange(12.0), np.arange(12.0)), -1).reshape(-1, 2)
+    src = _estimated(np.r_[np.c_[g, np.zeros(len(g))], np.c_[g, np.full(len(g), 0.3)]])
+    N = np.r_[np.tile([0, 0, -1.0], (len(g), 1)), np.tile([0, 0, 1.0], (len(g), 1))]
+    src.normals = N.copy()
+    assert src.sign_repaired() is src and src.sign_flips == 0
+
+
+def test_sign_repair_leaves_a_normal_whose_neighbours_disagree_among_themselves():
+    """On a sharp crease the neighbours' normals face two ways: one pointing against all
+    eight is not a lone outlier of a surface whose samples agree, and is left as it is."""
+    t = np.arange(8) * (np.pi / 4)
+    ring = np.c_[np.cos(t), np.sin(t), np.zeros(8)]
+    far = 10.0 + np.random.default_rng(0).random((20, 3)) * 5.0
+    src = _estimated(np.r_[[[0.0, 0.0, 0.0]], ring, far])
+    N = src.normals.copy()
+    N[0] = (0.0, 0.0, 1.0)
+    side = np.where(ring[:, 0] > -0.1, 1.0, -1.0)  # five face +x, three face -x
+    fan = np.c_[side, np.zeros(8), np.full(8, -0.1)]
+    N[1:9] = fan / np.linalg.norm(fan, axis=1, keepdims=True)
+    src.normals = N
+    assert set(src._knn[0].tolist()) == set(range(1, 9))
+    assert ((N[1:9] @ N[0]) < 0).all()
+    fixed = src.sign_repaired()
+    assert fixed.normals[0] @ N[0] > 0
+
+
+def test_sign_repair_is_off_by_default_and_reaches_the_signals_when_on():
+    """The signals carry the repaired normals only with ``sign_repair``."""
+    from soam_core.runner import feed, make_model
+
+    g = np.stack(np.meshgrid(np.arange(15.0), np.arange(15.0)), -1).reshape(-1, 2)
+    src = _estimated(np.c_[g, 0.05 * np.random.default_rng(1).standard_normal(len(g))])
+    src.normals[7 * 15 + 7] *= -1.0
+    assert SOAMParams().sign_repair is False
+    for on in (False, True):
+        m = make_model(src, SOAMParams(sign_repair=on, vertex_jitter=0.0, sample_jitter=0.0,
+                                       normal_scale=0.0), seed=0)
+        got = {}
+        orig = m.partial_fit
+
+        def spy(X, normals=None, **kw):
+            got["N"] = np.array(normals)
+            return orig(X, normals=normals, **kw)
+
+        m.partial_fit = spy
+        feed(m, src, 5000, np.random.default_rng(2))
+        up = np.sign(np.median(src.normals[:, 2]))
+        assert ((got["N"][:, 2] * up > 0).all()) == on
+
+
+@pytest.mark.slow
+def test_a_noisy_scan_whose_outliers_get_flipped_signs_converges_with_sign_repair(data_dir):
+    """Three points per vertex of spot, moved by noise of one spacing: about 0.1 % of the
+    points, in the noise's tail, get signs against their neighbours', and the normal-aware
+    competition grows units for them (χ −7 after 3 M signals, still growing); with
+    ``sign_repair`` (19 turned) it converges (``benchmarks/scan_clouds.py --noise 1``)."""
+    sc = _benchmark("scan_clouds")
+    mesh = load_input(str(data_dir / "spot.ply"))
+    rng = np.random.default_rng([0, 7])
+    P = sc.noisy(sc.scan_points(mesh, 3 * mesh.n_points, rng), 1.0, rng)
+    cloud = PointSetSource(P, name="spot-noisy", reference=mesh.reference,
+                           estimate_normals=True)
+    plain = run(cloud, SOAMParams(), seed=0, max_signals=1_000_000)
+    assert not plain.converged
+    r = run(cloud, SOAMParams(sign_repair=True), seed=0, max_signals=10_000_000)
+    rep = r.report()
+    assert rep["converged"], rep["diagnosis"]
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    assert (rep["euler"], rep["orientable"]) == (mesh.reference.euler, mesh.reference.orientable)
+    assert rep["homeomorphic"] is True
+    assert 0 < cloud.sign_flips < 0.002 * cloud.n_points
