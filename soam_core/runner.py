@@ -200,6 +200,23 @@ def _undersampled_cloud(source) -> dict | None:
     return {"share": round(share, 3)} if share > UNDERSAMPLED_SHARE else None
 
 
+#: A cloud with estimated normals whose points scatter about their surface by more than this
+#: share of their spacing (:meth:`~soam_core.sources.PointSetSource.scatter`) is a noisy scan:
+#: the development meshes' clean clouds reach 0.39, their scans at noise of one spacing 0.43
+#: to 0.49, where 27 of 48 converge with sign_repair and 11 without (README, Noisy scans)
+NOISY_SCATTER = 0.4
+
+
+def _noisy_cloud(source) -> dict | None:
+    """For a cloud with estimated normals: how far its points scatter about their surface
+    (against their spacing), when above :data:`NOISY_SCATTER`; None otherwise."""
+    if not getattr(source, "normals_estimated", False) \
+            or not callable(getattr(source, "scatter", None)):
+        return None
+    r = source.scatter()
+    return {"scatter": round(r, 3)} if r > NOISY_SCATTER else None
+
+
 def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows;
     with the run's ``source``, also whether a cloud's estimated normals are to blame."""
@@ -261,6 +278,11 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
             states, _, generic = symptom[1].partition(": ")
             symptom = (symptom[0], f"{states}: {cause} (likelier than the usual cause: "
                                    f"{generic})")
+    noisy = _noisy_cloud(source) if symptom[0] in ("a", "b", "refining") else None
+    if noisy:
+        symptom = (symptom[0], symptom[1] + (
+            f"; the cloud's points scatter about their surface by {noisy['scatter']:.2f} of "
+            "their spacing, as a noisy scan's do"))
     blame = _unreliable_normals(snapshot, where_mask, source) if symptom[0] in ("a", "b") \
         else None
     if blame:
@@ -274,6 +296,7 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
         "explanation": symptom[1],
         "normals_unreliable": blame,
         "undersampled": thin,
+        "noisy": noisy,
         "persistent_states": pers,
         "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
@@ -322,6 +345,10 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
             if res.diagnosis["undersampled"]:
                 fix += ", or scan its thin parts more densely (a spacing below their thickness)"
             remedy = f"{fix}; otherwise {remedy}" if remedy else fix
+        if res.diagnosis["noisy"] and not params.sign_repair:
+            fix = ("turn the normals of its outliers, whose signs the orientation gets "
+                   "wrong in so noisy a scan: --set sign_repair=true")
+            remedy = f"{fix}; or {remedy}" if remedy else fix
         if res.diagnosis["symptom"] == "refining" and \
                 res.diagnosis["persistent_states"].get("singular"):
             also = remedy_for("b", source, params)  # what to try if they stay

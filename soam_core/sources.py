@@ -192,6 +192,27 @@ class PointSetSource(Source):
             d["sign_flips"] = int(drawn.sign_flips)
         return d
 
+    _scatter: float | None = None
+
+    def scatter(self) -> float:
+        """How far the points scatter about their surface, against their spacing: the
+        median over the points of the RMS distance of their 8 nearest samples from those
+        samples' own fitted plane, over the median spacing (R^3 only; 0 elsewhere).  A
+        clean sample's is its curvature's (the 48 development meshes' vertices: at most
+        0.39, on knight_sparse's 502; even random points on them: at most 0.27); a scan
+        whose points are moved by noise of one spacing gives 0.43-0.49.  Computed on first
+        use."""
+        if self._scatter is None:
+            if self.ambient_dim != 3 or self.n_points < 10 or not self.spacing > 0:
+                self._scatter = 0.0
+            else:
+                Q = self.points[self._knn]
+                Qc = Q - Q.mean(axis=1, keepdims=True)
+                ev = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", Qc, Qc))
+                rms = np.sqrt(np.maximum(ev[:, 0], 0.0) / self._knn.shape[1])
+                self._scatter = float(np.median(rms) / self.spacing)
+        return self._scatter
+
     #: how many normals :meth:`sign_repaired` turned round, once it was called
     sign_flips: int | None = None
     _repaired = None

@@ -1161,3 +1161,32 @@ def test_a_noisy_scan_whose_outliers_get_flipped_signs_converges_with_sign_repai
     assert (rep["euler"], rep["orientable"]) == (mesh.reference.euler, mesh.reference.orientable)
     assert rep["homeomorphic"] is True
     assert 0 < cloud.sign_flips < 0.002 * cloud.n_points
+
+
+@pytest.mark.slow
+def test_diagnosis_names_a_noisy_scan_and_offers_sign_repair(data_dir):
+    """A cloud whose points scatter about their surface by more than NOISY_SCATTER of their
+    spacing (spot's scan moved by noise of one spacing: 0.43) is named a noisy scan, and the
+    remedy offers sign_repair, unless it is on; the development meshes' clean vertices
+    scatter less (knight_sparse, the most: 0.39), and their diagnosis does not say so."""
+    from soam_core.runner import NOISY_SCATTER
+
+    sc = _benchmark("scan_clouds")
+    mesh = load_input(str(data_dir / "spot.ply"))
+    rng = np.random.default_rng([0, 7])
+    P = sc.noisy(sc.scan_points(mesh, 3 * mesh.n_points, rng), 1.0, rng)
+    cloud = PointSetSource(P, name="spot-noisy", reference=mesh.reference,
+                           estimate_normals=True)
+    assert cloud.scatter() > NOISY_SCATTER > load_input(
+        str(data_dir / "knight_sparse.ply"), sampling="cloud").scatter()
+    r = run(cloud, SOAMParams(), seed=0, max_signals=200_000)
+    assert not r.converged
+    d = r.diagnosis
+    assert d["noisy"]["scatter"] == pytest.approx(cloud.scatter(), abs=1e-3)
+    assert "noisy scan" in d["explanation"]
+    assert "--set sign_repair=true" in d["remedy"]
+    on = run(cloud, SOAMParams(sign_repair=True), seed=0, max_signals=20_000)
+    assert not on.converged and "sign_repair" not in (on.diagnosis.get("remedy") or "")
+    knight = run(load_input(str(data_dir / "knight_sparse.ply"), sampling="cloud"),
+                 SOAMParams(), seed=0, max_signals=100_000)
+    assert not knight.converged and knight.diagnosis["noisy"] is None
