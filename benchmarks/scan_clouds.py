@@ -66,6 +66,20 @@ def noisy(P: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
     return P + rng.normal(0.0, noise * float(np.median(d)), P.shape)
 
 
+def scan_cloud(mesh, seed: int, density: float = 3.0, noise: float = 0.0, name: str = "scan"):
+    """``(P, cloud)``: the scan-like cloud of ``mesh`` for ``seed``, ``density`` points per
+    vertex moved by ``noise`` (:func:`noisy`), drawn from the cloud's own generator (the
+    run's seed stays the run's, ``start_run``): its points in the mesh's frame, and the bare
+    :class:`~soam_core.sources.PointSetSource` of them, normals estimated."""
+    from soam_core.sources import PointSetSource
+
+    n = max(10, int(round(density * mesh.n_points)))
+    rng = np.random.default_rng([seed, 7])
+    P = noisy(scan_points(mesh, n, rng), noise, rng)
+    return P, PointSetSource(P, name=name, dim_hint=2, reference=mesh.reference,
+                             estimate_normals=True)
+
+
 def mode_name(density: float, noise: float) -> str:
     return f"scan ×{density:g}" + (f", noise {noise:g}" if noise > 0 else "")
 
@@ -76,16 +90,10 @@ def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict,
     :func:`noisy`), with the defaults and ``sets``; the row the table reads."""
     from soam_core import SOAMParams, load_input
     from soam_core.runner import advance, finish_run, start_run
-    from soam_core.sources import PointSetSource
 
     t = time.perf_counter()
     mesh = load_input(path)  # with its local feature size, for the column ε ≥ 1
-    n = max(10, int(round(density * mesh.n_points)))
-    # the cloud's own generator: the run's seed stays the run's (``start_run``)
-    rng = np.random.default_rng([seed, 7])
-    P = noisy(scan_points(mesh, n, rng), noise, rng)
-    cloud = PointSetSource(P, name=Path(path).name, dim_hint=2, reference=mesh.reference,
-                           estimate_normals=True)
+    P, cloud = scan_cloud(mesh, seed, density, noise, name=Path(path).name)
     # not a 1-sample: the cloud's local spacing (in the mesh's frame, which P is drawn in)
     # above the local feature size at the nearest vertex (LFS is 1-Lipschitz)
     near = mesh.tree.query(P, k=1, workers=-1)[1]
@@ -96,7 +104,7 @@ def run_one(path: str, seed: int, density: float, max_signals: int, sets: dict,
     rep = res.report()
     ref = rep["reference"]
     return {"mesh": Path(path).stem, "mode": mode_name(density, noise), "seed": seed,
-            "status": "ok", "points": n, "undersampled": thin, "converged": bool(res.converged),
+            "status": "ok", "points": cloud.n_points, "undersampled": thin, "converged": bool(res.converged),
             "homeomorphic": bool(res.homeomorphic), "signals": int(rep["signals"]),
             "units": int(rep["units"]), "euler": rep["euler"], "orientable": rep["orientable"],
             "ref_euler": ref["euler"], "ref_orientable": ref["orientable"],

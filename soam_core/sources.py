@@ -206,9 +206,7 @@ class PointSetSource(Source):
             if self.ambient_dim != 3 or self.n_points < 10 or not self.spacing > 0:
                 self._scatter = 0.0
             else:
-                Q = self.points[self._knn]
-                Qc = Q - Q.mean(axis=1, keepdims=True)
-                ev = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", Qc, Qc))
+                ev = self._scatter_eig(self.points[self._knn] - self.points[:, None, :])[0]
                 rms = np.sqrt(np.maximum(ev[:, 0], 0.0) / self._knn.shape[1])
                 self._scatter = float(np.median(rms) / self.spacing)
         return self._scatter

@@ -782,10 +782,7 @@ def test_a_noisy_scan_of_a_genus_2_surface_converges_to_its_topology(data_dir):
     clean clouds' failures and two more)."""
     sc = _benchmark("scan_clouds")
     mesh = load_input(str(data_dir / "eight.ply"))
-    rng = np.random.default_rng([0, 7])
-    P = sc.noisy(sc.scan_points(mesh, 3 * mesh.n_points, rng), 0.5, rng)
-    cloud = PointSetSource(P, name="eight-scan", reference=mesh.reference,
-                           estimate_normals=True)
+    _, cloud = sc.scan_cloud(mesh, 0, 3, 0.5, name="eight-scan")
     r = run(cloud, SOAMParams(), seed=0, max_signals=10_000_000)
     rep = r.report()
     assert rep["converged"], rep["diagnosis"]
@@ -1148,10 +1145,7 @@ def test_a_noisy_scan_whose_outliers_get_flipped_signs_converges_with_sign_repai
     ``sign_repair`` (19 turned) it converges (``benchmarks/scan_clouds.py --noise 1``)."""
     sc = _benchmark("scan_clouds")
     mesh = load_input(str(data_dir / "spot.ply"))
-    rng = np.random.default_rng([0, 7])
-    P = sc.noisy(sc.scan_points(mesh, 3 * mesh.n_points, rng), 1.0, rng)
-    cloud = PointSetSource(P, name="spot-noisy", reference=mesh.reference,
-                           estimate_normals=True)
+    _, cloud = sc.scan_cloud(mesh, 0, 3, 1.0, name="spot-noisy")
     plain = run(cloud, SOAMParams(), seed=0, max_signals=1_000_000)
     assert not plain.converged
     r = run(cloud, SOAMParams(sign_repair=True), seed=0, max_signals=10_000_000)
@@ -1173,10 +1167,7 @@ def test_diagnosis_names_a_noisy_scan_and_offers_sign_repair(data_dir):
 
     sc = _benchmark("scan_clouds")
     mesh = load_input(str(data_dir / "spot.ply"))
-    rng = np.random.default_rng([0, 7])
-    P = sc.noisy(sc.scan_points(mesh, 3 * mesh.n_points, rng), 1.0, rng)
-    cloud = PointSetSource(P, name="spot-noisy", reference=mesh.reference,
-                           estimate_normals=True)
+    _, cloud = sc.scan_cloud(mesh, 0, 3, 1.0, name="spot-noisy")
     assert cloud.scatter() > NOISY_SCATTER > load_input(
         str(data_dir / "knight_sparse.ply"), sampling="cloud").scatter()
     r = run(cloud, SOAMParams(), seed=0, max_signals=200_000)
