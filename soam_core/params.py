@@ -95,14 +95,17 @@ class SOAMParams:
                                "are only on its edges) is filled with points at the loop's "
                                "spacing before the signals are drawn (not with --open, whose "
                                "loops may be the surface's own border).", live=False)
-    sign_repair: bool = _choice(False, (False, True),
+    sign_repair: bool = _choice(True, (False, True),
                                 "Point clouds whose normals are estimated: turn round each "
                                 "normal that points against 7 or more of its 8 nearest "
                                 "samples' while those agree with one another, before the "
                                 "signals are drawn. For noisy scans (noise of the order of "
                                 "the points' spacing), whose outliers' signs the orientation "
-                                "gets wrong; off by default, since on a clean cloud such a "
-                                "point can be a thin part's far face.", live=False)
+                                "gets wrong (27 of 48 scans at noise of one spacing converge "
+                                "with it, 11 without); on a clean cloud it also meets a few "
+                                "points whose 8 nearest are a thin part's far face, which "
+                                "cost no run where measured. Off in the paper and jsoam "
+                                "presets.", live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
                                 "Finite samples that know their surface: a drawn mesh vertex "
                                 "moves to a random point of its dual cell on the mesh's own "
@@ -417,7 +420,8 @@ PRESETS: dict[str, SOAMParams] = {
                         normal_scale=0.0,
                         hole_loop=0, cloud_normals="none", cloud_caps=False,
                         vertex_jitter=0.0, recovery_wait=0, eta_stable_on="stable",
-                        lift_per_floor=0.0, quad_flip="off", bridge_guard="off"),
+                        lift_per_floor=0.0, quad_flip="off", bridge_guard="off",
+                        sign_repair=False),
     # The lab's Java code defaults ([JS], spec §9.1), plus the inactivity reaper.
     "jsoam": SOAMParams(R=24.0, r_min=4.0, eta_b=0.5, eta_n=0.005, eta_stable=0.01,
                         face_completion=True, threshold_recovery="disk", normal_min_cos=-1.0,
@@ -426,7 +430,7 @@ PRESETS: dict[str, SOAMParams] = {
                         cloud_normals="none", cloud_caps=False, vertex_jitter=0.0,
                         normal_scale=0.0,
                         recovery_wait=0, eta_stable_on="stable", lift_per_floor=0.0,
-                        quad_flip="off", bridge_guard="off"),
+                        quad_flip="off", bridge_guard="off", sign_repair=False),
 }
 
 

@@ -229,9 +229,11 @@ class PointSetSource(Source):
         noisy scan (noise of the order of the spacing) a point in the noise's tail lies
         above all its neighbours, its edges to them are steep, and the mirror test the
         orientation trusts (:meth:`estimate_normals`) then takes opposite normals for
-        agreeing ones.  Up to :attr:`LONE_SIGN_PASSES` passes.  Not the default: on a
-        clean cloud a point of a part thinner than the spacing can have its 8 nearest on
-        the far face, whose normals do point the other way."""
+        agreeing ones.  Up to :attr:`LONE_SIGN_PASSES` passes.  On a clean cloud a point
+        of a part thinner than the spacing can have its 8 nearest on the far face, whose
+        normals do point the other way, and is turned wrongly (35 of the 51 turned over the
+        48 development vertex clouds); that cost no run where measured (README, Noisy
+        scans)."""
         if not (self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2):
             return self
         if self._repaired is None:  # from the normals as estimated, before any smoothing

@@ -901,10 +901,13 @@ def test_settled_units_that_drift_close_a_hole_that_frozen_ones_keep(data_dir, n
     converges either way at seeds 1, 2, 3, 5 and 6.)  With blended normals made unit in the
     lift, as it was measured: keeping part of their length (``lift_blend``, the default
     since) the sword's seed 0 converges either way; and with the paper's edge rules, since
-    with quad flips and the bridge guard (session 16) both converge either way."""
+    with quad flips and the bridge guard (session 16) both converge either way; and
+    without ``sign_repair``, as measured: with it (the default since session 21) boat's
+    cloud has a normal or two turned and converges either way."""
     src = load_input(str(data_dir / f"{name}.ply"), sampling=sampling)
     ref = src.reference
-    base = preset("default").replace(lift_blend=0.0, quad_flip="off", bridge_guard="off")
+    base = preset("default").replace(lift_blend=0.0, quad_flip="off", bridge_guard="off",
+                                     sign_repair=False)
     r = run(src, base, seed=seed, max_signals=1_500_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
@@ -1113,14 +1116,16 @@ def test_sign_repair_leaves_a_normal_whose_neighbours_disagree_among_themselves(
     assert fixed.normals[0] @ N[0] > 0
 
 
-def test_sign_repair_is_off_by_default_and_reaches_the_signals_when_on():
-    """The signals carry the repaired normals only with ``sign_repair``."""
+def test_sign_repair_is_on_by_default_and_reaches_the_signals_only_when_on():
+    """The signals carry the repaired normals only with ``sign_repair`` (the default; the
+    paper's and the lab code's presets keep it off)."""
     from soam_core.runner import feed, make_model
 
     g = np.stack(np.meshgrid(np.arange(15.0), np.arange(15.0)), -1).reshape(-1, 2)
     src = _estimated(np.c_[g, 0.05 * np.random.default_rng(1).standard_normal(len(g))])
     src.normals[7 * 15 + 7] *= -1.0
-    assert SOAMParams().sign_repair is False
+    assert SOAMParams().sign_repair is True
+    assert preset("paper").sign_repair is False and preset("jsoam").sign_repair is False
     for on in (False, True):
         m = make_model(src, SOAMParams(sign_repair=on, vertex_jitter=0.0, sample_jitter=0.0,
                                        normal_scale=0.0), seed=0)
@@ -1142,13 +1147,14 @@ def test_a_noisy_scan_whose_outliers_get_flipped_signs_converges_with_sign_repai
     """Three points per vertex of spot, moved by noise of one spacing: about 0.1 % of the
     points, in the noise's tail, get signs against their neighbours', and the normal-aware
     competition grows units for them (χ −7 after 3 M signals, still growing); with
-    ``sign_repair`` (19 turned) it converges (``benchmarks/scan_clouds.py --noise 1``)."""
+    ``sign_repair`` (19 turned; the default) it converges (``benchmarks/scan_clouds.py
+    --noise 1``)."""
     sc = _benchmark("scan_clouds")
     mesh = load_input(str(data_dir / "spot.ply"))
     _, cloud = sc.scan_cloud(mesh, 0, 3, 1.0, name="spot-noisy")
-    plain = run(cloud, SOAMParams(), seed=0, max_signals=1_000_000)
+    plain = run(cloud, SOAMParams(sign_repair=False), seed=0, max_signals=1_000_000)
     assert not plain.converged
-    r = run(cloud, SOAMParams(sign_repair=True), seed=0, max_signals=10_000_000)
+    r = run(cloud, SOAMParams(), seed=0, max_signals=10_000_000)
     rep = r.report()
     assert rep["converged"], rep["diagnosis"]
     assert (r.snapshot.states == UnitState.PATCH).all()
@@ -1170,13 +1176,13 @@ def test_diagnosis_names_a_noisy_scan_and_offers_sign_repair(data_dir):
     _, cloud = sc.scan_cloud(mesh, 0, 3, 1.0, name="spot-noisy")
     assert cloud.scatter() > NOISY_SCATTER > load_input(
         str(data_dir / "knight_sparse.ply"), sampling="cloud").scatter()
-    r = run(cloud, SOAMParams(), seed=0, max_signals=200_000)
+    r = run(cloud, SOAMParams(sign_repair=False), seed=0, max_signals=200_000)
     assert not r.converged
     d = r.diagnosis
     assert d["noisy"]["scatter"] == pytest.approx(cloud.scatter(), abs=1e-3)
     assert "noisy scan" in d["explanation"]
     assert "--set sign_repair=true" in d["remedy"]
-    on = run(cloud, SOAMParams(sign_repair=True), seed=0, max_signals=20_000)
+    on = run(cloud, SOAMParams(), seed=0, max_signals=20_000)
     assert not on.converged and "sign_repair" not in (on.diagnosis.get("remedy") or "")
     knight = run(load_input(str(data_dir / "knight_sparse.ply"), sampling="cloud"),
                  SOAMParams(), seed=0, max_signals=100_000)
