@@ -103,8 +103,9 @@ class SOAMParams:
                                 "the points' spacing), whose outliers' signs the orientation "
                                 "gets wrong (27 of 48 scans at noise of one spacing converge "
                                 "with it, 11 without); on a clean cloud it also meets a few "
-                                "points whose 8 nearest are a thin part's far face, which "
-                                "cost no run where measured. Off in the paper and jsoam "
+                                "points whose 8 nearest are a thin part's far face (over "
+                                "960 runs of clouds with noise up to half a spacing it moved "
+                                "5 verdicts, 3 for the better). Off in the paper and jsoam "
                                 "presets.", live=False)
     vertex_jitter: float = _num(0.5, 0.0, 10.0, "c_vj",
                                 "Finite samples that know their surface: a drawn mesh vertex "

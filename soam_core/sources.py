@@ -232,8 +232,9 @@ class PointSetSource(Source):
         agreeing ones.  Up to :attr:`LONE_SIGN_PASSES` passes.  On a clean cloud a point
         of a part thinner than the spacing can have its 8 nearest on the far face, whose
         normals do point the other way, and is turned wrongly (35 of the 51 turned over the
-        48 development vertex clouds); that cost no run where measured (README, Noisy
-        scans)."""
+        48 development vertex clouds); over 960 runs of clouds with noise up to half a
+        spacing that moved 5 verdicts, 3 of them for the better (README, Defaults that read
+        the input)."""
         if not (self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2):
             return self
         if self._repaired is None:  # from the normals as estimated, before any smoothing
