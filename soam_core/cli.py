@@ -236,6 +236,13 @@ def cmd_run(args) -> int:
             n = caps["loops"]
             print(f"  filled: {n} flat face{'' if n == 1 else 's'} the cloud left unsampled "
                   f"({caps['points']:,} points; --open keeps a cloud's loops open)")
+        crust = report["input"].get("crust") or {}
+        if "none" in crust:
+            print(f"  normals: as fitted; no crust of the cloud ({crust['none']})")
+        elif crust:
+            print(f"  normals: {crust['crust_normals']:,} of {crust['points']:,} "
+                  f"from the cloud's Delaunay crust, the rest as fitted "
+                  f"(--set cloud_normals=estimate: all as fitted)")
         if not result.converged and result.diagnosis:
             d = result.diagnosis
             print(f"  diagnosis: {d['explanation']} ({d['where']['units']} units, around "

@@ -140,10 +140,12 @@ class SOAM:
         X = self._check_X(X, first=True)
         p = self.params_
         src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False,
-                             estimate_normals=p.cloud_normals == "estimate")
+                             estimate_normals=p.cloud_normals != "none")
         self.lift_override = floor_lift(src, p)
         if p.cloud_caps and not self.has_boundary:
             src = src.capped()  # a closed surface's unsampled flat faces filled
+        if p.cloud_normals == "crust":
+            src = src.crusted()  # the fitted normals refined by the cloud's crust
         if p.sign_repair:
             src = src.sign_repaired()  # a noisy scan's lone flipped normals turned
         rng = self._rng()

@@ -23,7 +23,7 @@ ETA_STABLE_ON = ("stable", "disk")
 QUAD_FLIP = ("delaunay", "off")
 BRIDGE_GUARD = ("one", "both", "off")
 SAMPLE_WEIGHTS = ("area", "uniform")
-CLOUD_NORMALS = ("estimate", "none")
+CLOUD_NORMALS = ("crust", "estimate", "none")
 
 
 class ParameterError(ValueError):
@@ -78,12 +78,15 @@ class SOAMParams:
                                 "witnesses every edge (0 = the samples themselves, the paper's "
                                 "protocol; mesh vertices and clouds with normals have "
                                 "vertex_jitter).")
-    cloud_normals: str = _choice("estimate", CLOUD_NORMALS,
+    cloud_normals: str = _choice("crust", CLOUD_NORMALS,
                                  "Point clouds of a surface in R^3: estimate each point's normal "
                                  "(principal directions of its 8 nearest samples, signs made "
                                  "to agree by mirror along the neighbour graph), so that the "
                                  "normal-aware competition and the position-and-normal lift act "
-                                 "on clouds as on meshes; a PLY cloud whose vertices have nx, "
+                                 "on clouds as on meshes; crust = then refine them by the "
+                                 "closed crust of the points' Delaunay tetrahedra (its normal "
+                                 "where it is a disk of small triangles, its sign elsewhere); "
+                                 "estimate = the fit alone; a PLY cloud whose vertices have nx, "
                                  "ny, nz keeps its own (none = clouds carry no normals, "
                                  "estimated or given).",
                                  live=False)

@@ -18,7 +18,7 @@ from . import _kernels as K
 from .model import SOAM, floor_lift
 from .params import SOAMParams
 from .snapshot import Snapshot
-from .sources import Source
+from .sources import NOISY_SCATTER, Source  # noqa: F401  (NOISY_SCATTER: the diagnosis)
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles, short_boundary_loops
 
@@ -200,11 +200,6 @@ def _undersampled_cloud(source) -> dict | None:
     return {"share": round(share, 3)} if share > UNDERSAMPLED_SHARE else None
 
 
-#: A cloud with estimated normals whose points scatter about their surface by more than this
-#: share of their spacing (:meth:`~soam_core.sources.PointSetSource.scatter`) is a noisy scan:
-#: the development meshes' clean clouds reach 0.39, their scans at noise of one spacing 0.43
-#: to 0.49, where 27 of 48 converge with sign_repair and 11 without (README, Noisy scans)
-NOISY_SCATTER = 0.4
 
 
 def _noisy_cloud(source) -> dict | None:
@@ -401,6 +396,8 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     bare = _normals_off(source, p)
     if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, "capped"):
         source = source.capped()  # a closed cloud's unsampled flat faces filled
+    if p.cloud_normals == "crust" and hasattr(source, "crusted"):
+        source = source.crusted()  # the fitted normals refined by the cloud's crust
     if p.sign_repair and not bare and hasattr(source, "sign_repaired"):
         source = source.sign_repaired()  # a noisy scan's lone flipped normals turned
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,

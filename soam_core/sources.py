@@ -111,6 +111,25 @@ class Source:
                 "scale": self.scale, "offset": np.asarray(self.offset).tolist()}
 
 
+#: A cloud with estimated normals whose points scatter about their surface by more than this
+#: share of their spacing (:meth:`PointSetSource.scatter`) is a noisy scan: the development
+#: meshes' clean clouds reach 0.39, their scans at noise of one spacing 0.43 to 0.49, where 27
+#: of 48 converge with sign_repair and 11 without (README, Noisy scans).  The diagnosis
+#: names it
+NOISY_SCATTER = 0.4
+
+#: A cloud whose points scatter about their fitted planes by more than this share of their
+#: spacing gets no crust (:meth:`PointSetSource.crusted`): a crust's triangles join the points
+#: as they lie, about a spacing apart, so heights off the surface of a quarter of the spacing
+#: tilt them by up to about 27° (atan 0.5), the angle the project counts a normal as off at.
+#: Measured (README, Defaults that read the input): scans at noise 0.25 of their spacing
+#: (scatter 0.18-0.20) converge as often with the crust as without, at noise 0.5 (0.30-0.32)
+#: far less often; the clean clouds the crust gains (pig, vessel, thing_1146164, screwdriver)
+#: scatter 0.04-0.17, and those above 0.25 (octopus, the dragon, the sword, the heptoroid,
+#: knight_sparse: thin parts sampled more sparsely than their thickness) fail either way
+CRUST_MAX_SCATTER = 0.25
+
+
 def _mirror_agreement(N: np.ndarray, P: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """n_i . m(n_j) for each pair (i, j): m reflects across the plane that bisects
     P_i P_j at right angles.  +1 when the two normals are those of a common circle
@@ -188,6 +207,10 @@ class PointSetSource(Source):
             extra = self._capped.n_points - self.n_points
             d["caps"] = {"loops": len(self.caps), "points": int(extra)}
         drawn = self._capped if self._capped is not None else self
+        if drawn._crusted is not None:  # refined by its crust (cloud_normals = "crust")
+            if drawn.crust_info:
+                d["crust"] = dict(drawn.crust_info)
+            drawn = drawn._crusted
         if drawn.sign_flips is not None:  # repaired (sign_repair): how many were turned
             d["sign_flips"] = int(drawn.sign_flips)
         return d
@@ -262,6 +285,51 @@ class PointSetSource(Source):
                 c._capped, c._repaired = None, c
                 self._repaired = c
         return self._repaired
+
+    #: what :meth:`crusted` did: the crust's triangles, how many points took its normal
+    #: and how many fitted ones it turned; or why there is no crust
+    crust_info: dict | None = None
+    _crusted = None
+
+    def crusted(self) -> PointSetSource:
+        """The cloud the signals are drawn from with ``cloud_normals = "crust"``: this one
+        with its estimated normals refined by the closed crust of its Delaunay
+        tetrahedra (:func:`~soam_core.crust.crust_refined`: the crust's normal where the
+        crust about a point is a disk of small triangles, the fitted direction with the
+        crust's sign elsewhere), or this one itself when its normals are not estimated, when
+        its points scatter too far about their fitted planes (:meth:`scatter` above
+        :data:`CRUST_MAX_SCATTER`: a crust's triangles join the points as they lie, so
+        their normals tilt with the noise, and at noise of one spacing its inside and
+        outside interleave) or when no crust could be made (then :attr:`crust_info` says
+        why).  Made on first use and kept."""
+        if not (self.normals_estimated and self.ambient_dim == 3 and self.dim_hint == 2
+                and self.n_points > 9):
+            return self
+        if self._crusted is None:
+            from .crust import CrustError, crust_refined
+
+            self._crusted = self
+            if self.scatter() > CRUST_MAX_SCATTER:
+                self.crust_info = {"none": f"the points scatter {self.scatter():.2f} of their "
+                                           f"spacing about their fitted planes, above "
+                                           f"{CRUST_MAX_SCATTER}: too noisy or too sparse "
+                                           "for its triangles"}
+                return self
+            fitted = self._given_normals if self._given_normals is not None else self.normals
+            try:
+                N, self.crust_info = crust_refined(self.points, fitted, self.local_spacing)
+            except CrustError as e:
+                self.crust_info = {"none": str(e)}
+                return self
+            import copy
+
+            c = copy.copy(self)
+            c.normals = N
+            c._view, c._given_normals, c._osc, c._area_cdf, c._thin = \
+                (0.0, 0.0), None, None, None, None
+            c._capped, c._repaired, c._crusted, c.sign_flips = None, None, c, None
+            self._crusted = c
+        return self._crusted
 
     #: the loops found by :meth:`capped` (:class:`~soam_core.caps.Cap`), once it was called
     caps: tuple = ()

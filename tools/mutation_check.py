@@ -47,6 +47,7 @@ FLAKY = ["tests/core/test_bench.py::test_ctrl_c_keeps_the_finished_jobs"]
 K, T, R, P, S, C = ("_kernels.py", "topology.py", "runner.py", "params.py", "sources.py",
                     "cli.py")
 CP = "caps.py"
+CR = "crust.py"
 
 MUTANTS = [
     # ---- the seven faults of issue 16 that the suite used to miss
@@ -179,6 +180,23 @@ MUTANTS = [
     ("SR2", S, "                lone = together & (against >= self.LONE_SIGN_VOTES)",
      "                lone = against >= self.LONE_SIGN_VOTES",
      "a normal against neighbours that disagree among themselves (a crease's) is turned too"),
+    # ---- the Delaunay crust of a bare cloud (cloud_normals = "crust")
+    ("CR1", R, "if p.cloud_normals == \"crust\" and hasattr(source, \"crusted\"):",
+     "if False:", "the crust's normals never reach the signals"),
+    ("CR2", CR, "        w += [np.clip(((C[h] - P[F[:, 0]]) * fn).sum(1) / r[h], -1.0, 1.0)]",
+     "        w += [np.clip(((P[F[:, 0]] - C[h]) * fn).sum(1) / r[h], -1.0, 1.0)]",
+     "a hull tetrahedron whose sphere reaches out is taken for an inside one"),
+    ("CR3", CR, "        w += [np.clip((r[a] ** 2 + r[b] ** 2 - d2) / (2.0 * r[a] * r[b]), -1.0, 1.0)]",
+     "        w += [np.clip((d2 - r[a] ** 2 - r[b] ** 2) / (2.0 * r[a] * r[b]), -1.0, 1.0)]",
+     "two tetrahedra whose spheres cross at a small angle are split, not joined"),
+    ("CR4", CR, "    bad[F[big].ravel()] = True", "    pass",
+     "a point at a crust triangle larger than its spacing allows takes the crust's normal"),
+    ("CR5", CR, "    bad[edges[count != 2].ravel()] = True", "    pass",
+     "a point at a non-manifold crust edge takes the crust's normal"),
+    ("CR6", CR, "    turn = (fitted * N).sum(1) < 0", "    turn = np.zeros(len(fitted), dtype=bool)",
+     "a fitted normal kept where the crust is no disk keeps its own sign"),
+    ("CR7", S, "            if self.scatter() > CRUST_MAX_SCATTER:", "            if False:",
+     "a noisy scan gets a crust"),
     # ---- params
     ("P1", P,
      "                    if not isinstance(v, bool):\n                        raise",

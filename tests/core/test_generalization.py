@@ -210,7 +210,7 @@ def test_presets_paper_and_jsoam_keep_the_papers_protocol():
         p = PRESETS[name]
         assert p.r_min_local == 0.0 and p.normal_spread == 0.0
         assert p.vertex_jitter == 0.0 and p.cloud_normals == "none"
-    assert d.vertex_jitter == 0.5 and d.cloud_normals == "estimate"
+    assert d.vertex_jitter == 0.5 and d.cloud_normals == "crust"
 
 
 def _fake_snapshot(n_units):
@@ -242,13 +242,14 @@ def test_diagnosis_blames_a_clouds_estimated_normals_where_their_fits_are_not_fl
     its lips, where the estimated normals are off (README): the diagnosis says so and what
     to give it; its mesh, and the same points with their normals given, get no such line.
     (With the edge rules of session 16, quad flips and bridge guards, the cloud converges
-    at seed 0; without them it is the failing run this diagnosis is about.)"""
+    at seed 0; without them, and with the fitted normals alone, not refined by the cloud's
+    crust, it is the failing run this diagnosis is about.)"""
     from soam_core.sources import PointSetSource
 
     path = str(data_dir / "homer.ply")
     cloud = load_input(path, sampling="cloud")
-    r = run(cloud, SOAMParams(quad_flip="off", bridge_guard="off"), seed=0,
-            max_signals=1_000_000)
+    r = run(cloud, SOAMParams(quad_flip="off", bridge_guard="off", cloud_normals="estimate"),
+            seed=0, max_signals=1_000_000)
     assert not r.converged
     d = r.diagnosis
     blame = d["normals_unreliable"]
@@ -903,11 +904,13 @@ def test_settled_units_that_drift_close_a_hole_that_frozen_ones_keep(data_dir, n
     since) the sword's seed 0 converges either way; and with the paper's edge rules, since
     with quad flips and the bridge guard (session 16) both converge either way; and
     without ``sign_repair``, as measured: with it (the default since session 21) boat's
-    cloud has a normal or two turned and converges either way."""
+    cloud has a normal or two turned and converges either way; and with the fitted normals
+    alone (``cloud_normals = "estimate"``), as measured: refined by the cloud's crust (the
+    default since session 22) boat's seed 7 converges either way too."""
     src = load_input(str(data_dir / f"{name}.ply"), sampling=sampling)
     ref = src.reference
     base = preset("default").replace(lift_blend=0.0, quad_flip="off", bridge_guard="off",
-                                     sign_repair=False)
+                                     sign_repair=False, cloud_normals="estimate")
     r = run(src, base, seed=seed, max_signals=1_500_000)
     rep = r.report()
     assert rep["converged"] and rep["homeomorphic"] is True, rep["diagnosis"]
@@ -1118,7 +1121,8 @@ def test_sign_repair_leaves_a_normal_whose_neighbours_disagree_among_themselves(
 
 def test_sign_repair_is_on_by_default_and_reaches_the_signals_only_when_on():
     """The signals carry the repaired normals only with ``sign_repair`` (the default; the
-    paper's and the lab code's presets keep it off)."""
+    paper's and the lab code's presets keep it off).  With the fitted normals alone: the
+    cloud's crust would turn the planted normal itself."""
     from soam_core.runner import feed, make_model
 
     g = np.stack(np.meshgrid(np.arange(15.0), np.arange(15.0)), -1).reshape(-1, 2)
@@ -1128,7 +1132,7 @@ def test_sign_repair_is_on_by_default_and_reaches_the_signals_only_when_on():
     assert preset("paper").sign_repair is False and preset("jsoam").sign_repair is False
     for on in (False, True):
         m = make_model(src, SOAMParams(sign_repair=on, vertex_jitter=0.0, sample_jitter=0.0,
-                                       normal_scale=0.0), seed=0)
+                                       normal_scale=0.0, cloud_normals="estimate"), seed=0)
         got = {}
         orig = m.partial_fit
 
@@ -1160,7 +1164,7 @@ def test_a_noisy_scan_whose_outliers_get_flipped_signs_converges_with_sign_repai
     assert (r.snapshot.states == UnitState.PATCH).all()
     assert (rep["euler"], rep["orientable"]) == (mesh.reference.euler, mesh.reference.orientable)
     assert rep["homeomorphic"] is True
-    assert 0 < cloud.sign_flips < 0.002 * cloud.n_points
+    assert 0 < cloud.describe()["sign_flips"] < 0.002 * cloud.n_points
 
 
 @pytest.mark.slow
@@ -1187,3 +1191,182 @@ def test_diagnosis_names_a_noisy_scan_and_offers_sign_repair(data_dir):
     knight = run(load_input(str(data_dir / "knight_sparse.ply"), sampling="cloud"),
                  SOAMParams(), seed=0, max_signals=100_000)
     assert not knight.converged and knight.diagnosis["noisy"] is None
+
+
+# --- the Delaunay crust of a bare cloud (cloud_normals = "crust") -------------
+
+def _fibonacci_sphere(n=600, r=10.0):
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    t = np.pi * (1 + 5 ** 0.5) * k
+    s = np.sqrt(1 - z * z)
+    return r * np.stack([s * np.cos(t), s * np.sin(t), z], axis=1)
+
+
+def _crust_topology(F):
+    E = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    edges, count = np.unique(E, axis=0, return_counts=True)
+    return len(np.unique(F)) - len(edges) + len(F), count
+
+
+def test_the_crust_of_a_sphere_is_a_closed_surface_facing_out():
+    from soam_core.crust import delaunay_crust
+
+    P = _fibonacci_sphere()
+    F = delaunay_crust(P)
+    chi, count = _crust_topology(F)
+    assert chi == 2 and (count == 2).all()
+    assert len(np.unique(F)) == len(P)  # every point is on it
+    fn = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
+    assert ((fn * P[F].mean(1)).sum(1) > 0).all()  # right-hand normals point out
+
+
+def test_the_crust_of_the_torus_cloud_has_its_genus(data_dir):
+    from soam_core.crust import delaunay_crust
+
+    cloud = load_input(str(data_dir / "torus.ply"), sampling="cloud")
+    chi, count = _crust_topology(delaunay_crust(cloud.points))
+    assert chi == 0 and (count == 2).all()
+
+
+def test_crust_normals_mend_the_fit_at_a_cad_parts_creases(data_dir):
+    """screwdriver's cloud (a CAD part): the fitted directions are more than 30° off the
+    mesh's at 4.7 % of the points, on its creases (README, Known limitations); refined by
+    the crust, at 2.2 % (0.5 % with the crust's normal everywhere, which is not kept: it
+    bridges elsewhere), and the signs agree with the mesh's (which face out) where the
+    fit's disagree at some."""
+    cloud = load_input(str(data_dir / "screwdriver.ply"), sampling="cloud")
+    mesh = load_input(str(data_dir / "screwdriver.ply"))
+    ref = mesh.normals / np.linalg.norm(mesh.normals, axis=1, keepdims=True)
+    off = lambda N: np.mean(np.abs((N * ref).sum(1)) < np.cos(np.radians(30)))  # noqa: E731
+    c = cloud.crusted()
+    assert c is not cloud and cloud.crusted() is c and c.crusted() is c
+    assert off(cloud.normals) > 0.04 and off(c.normals) < 0.03
+    assert np.mean((c.normals * ref).sum(1) < 0) < 0.002 < _flipped_share(cloud.normals, ref)
+    info = cloud.crust_info
+    assert 0.7 * cloud.n_points < info["crust_normals"] < cloud.n_points
+    assert cloud.describe()["crust"] == info
+    np.testing.assert_allclose(np.linalg.norm(c.normals, axis=1), 1.0, atol=1e-9)
+
+
+def test_crust_refinement_keeps_the_fits_direction_where_the_crust_is_no_disk(data_dir):
+    """sword's blade is thinner than its spacing: the crust cuts through it with large or
+    non-manifold triangles, and there the fitted direction is kept, turned to the crust's
+    side; the crust's own normal only where the crust about the point is a disk of small
+    triangles."""
+    from soam_core.crust import crust_normals, crust_refined, delaunay_crust
+
+    cloud = load_input(str(data_dir / "sword.ply"), sampling="cloud")
+    P, fit = cloud.points, cloud.normals
+    F = delaunay_crust(P)
+    N, good = crust_normals(P, F, cloud.local_spacing)
+    assert 0.05 < 1 - good.mean() < 0.5
+    out = crust_refined(P, fit, cloud.local_spacing)[0]
+    np.testing.assert_allclose(out[good], N[good])
+    keep = ~good & (np.linalg.norm(N, axis=1) > 0)
+    np.testing.assert_allclose(np.abs((out[keep] * fit[keep]).sum(1)), 1.0, atol=1e-9)
+    assert ((out[keep] * N[keep]).sum(1) >= 0).all()
+    # none is good at a crust edge in more or fewer than two triangles, nor at a large one
+    E = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    edges, count = np.unique(E, axis=0, return_counts=True)
+    assert (count != 2).any() and not good[edges[count != 2].ravel()].any()
+    longest = np.max([np.linalg.norm(P[F[:, a]] - P[F[:, b]], axis=1)
+                      for a, b in ((0, 1), (1, 2), (2, 0))], axis=0)
+    big = longest > 1.5 * cloud.local_spacing[F].min(1)
+    assert big.any() and not good[F[big].ravel()].any()
+    # with a looser bound on the triangles' size more points count as on a disk
+    assert crust_normals(P, F, cloud.local_spacing, small_edge=3.0)[1].sum() > good.sum()
+
+
+def test_a_flat_cloud_has_no_crust_and_keeps_its_fitted_normals():
+    from soam_core.crust import CrustError, delaunay_crust
+
+    g = np.stack(np.meshgrid(np.arange(12.0), np.arange(12.0)), -1).reshape(-1, 2)
+    flat = np.hstack([g, np.zeros((len(g), 1))])
+    with pytest.raises(CrustError):
+        delaunay_crust(flat)
+    with pytest.raises(CrustError):
+        delaunay_crust(flat[:4])
+    src = PointSetSource(flat, estimate_normals=True)
+    assert src.crusted() is src and "none" in src.crust_info
+    assert src.describe()["crust"] == src.crust_info
+
+
+def test_the_crust_is_the_same_every_time(data_dir):
+    from soam_core.crust import crust_refined
+
+    cloud = load_input(str(data_dir / "knight_sparse.ply"), sampling="cloud")
+    a = crust_refined(cloud.points, cloud.normals, cloud.local_spacing)
+    b = crust_refined(cloud.points, cloud.normals, cloud.local_spacing)
+    assert np.array_equal(a[0], b[0]) and a[1] == b[1]
+
+
+def test_runs_draw_from_the_crusted_cloud_and_the_presets_do_not(data_dir, monkeypatch):
+    from soam_core.runner import feed
+
+    cloud = load_input(str(data_dir / "screwdriver.ply"), sampling="cloud")
+    drawn = []
+    orig = PointSetSource.sample_full
+
+    def spy(self, n, rng, **kw):
+        drawn.append(self)
+        return orig(self, n, rng, **kw)
+    monkeypatch.setattr(PointSetSource, "sample_full", spy)
+    for mode in ("crust", "estimate"):
+        m = SOAM(preset("default").replace(cloud_normals=mode, sign_repair=False),
+                 random_state=0)
+        feed(m, cloud, 500, np.random.default_rng(0))
+    assert drawn == [cloud.crusted(), cloud] and drawn[0] is not cloud
+    for name in ("paper", "jsoam"):
+        assert PRESETS[name].cloud_normals == "none"
+
+
+@pytest.mark.slow
+def test_screwdrivers_cloud_converges_with_its_crust_and_not_without(data_dir):
+    """screwdriver's cloud with the defaults converges, homeomorphic, once its creases'
+    normals come from its crust (seeds 0-2, 0.8, 0.15 and 0.15 M signals); with the fitted
+    normals alone it did in none of seeds 0-5 (seed 0: χ −3 after 10 M signals)."""
+    cloud = load_input(str(data_dir / "screwdriver.ply"), sampling="cloud")
+    ref = cloud.reference
+    r = run(cloud, SOAMParams(), seed=0, max_signals=10_000_000)
+    rep = r.report()
+    assert rep["converged"], rep["diagnosis"]
+    assert (r.snapshot.states == UnitState.PATCH).all()
+    assert (rep["euler"], rep["orientable"], rep["components"]) == \
+        (ref.euler, ref.orientable, ref.n_components)
+    assert rep["homeomorphic"] is True
+    fit = run(cloud, SOAMParams(cloud_normals="estimate"), seed=0, max_signals=3_000_000)
+    assert not fit.converged
+
+
+def test_the_command_line_says_how_many_normals_came_from_the_crust(data_dir, tmp_path, capsys):
+    import re
+
+    from soam_core.cli import main
+
+    f = tmp_path / "screwdriver.xyz"
+    np.savetxt(f, load_input(str(data_dir / "screwdriver.ply")).points)
+    assert main(["run", str(f), "--max-signals", "20000"]) in (0, 1)
+    out = capsys.readouterr().out
+    m = re.search(r"normals: ([\d,]+) of 3,395 from the cloud's Delaunay crust", out)
+    assert m and 2000 < int(m.group(1).replace(",", "")) < 3395
+    main(["run", str(f), "--max-signals", "20000", "--set", "cloud_normals=estimate"])
+    assert "normals:" not in capsys.readouterr().out
+
+
+def test_a_noisy_scan_gets_no_crust():
+    """Points moved by noise of half their spacing scatter about their fitted planes by more
+    than CRUST_MAX_SCATTER of it: a crust joins them as they lie and its triangles tilt with
+    the noise (spot's scan at noise 0.5: 4.5 % of its normals more than 30° off, against 0.2 %
+    fitted), so the cloud keeps its fitted normals, and says why; at a quarter of the spacing
+    it gets its crust."""
+    from soam_core.sources import CRUST_MAX_SCATTER
+
+    P = _fibonacci_sphere(3000)
+    clean = PointSetSource(P, estimate_normals=True)
+    rng = np.random.default_rng(0)
+    noisy = PointSetSource(P + rng.normal(0.0, 0.5 * clean.spacing, P.shape),
+                           estimate_normals=True)
+    assert clean.scatter() < CRUST_MAX_SCATTER < noisy.scatter()
+    assert noisy.crusted() is noisy and "too noisy" in noisy.crust_info["none"]
+    assert clean.crusted() is not clean and "none" not in clean.crust_info
