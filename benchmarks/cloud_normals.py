@@ -10,7 +10,11 @@ bare point cloud and their normals estimated as ``--sampling cloud`` does
 * at gaps: of those off points, the share with a sample among their 16 nearest whose mesh
   normal faces the other way (n_p . n_q < -0.3: the far side of a narrow gap or a thin
   part, within reach of the fit), and after the slash the same share over all the points;
-* the time of the estimate (PCA, the spanning-tree walk, the spectral step).
+* the time of the estimate (PCA, the spanning-tree walk, the spectral step);
+* the same flipped and off shares once the estimate is refined by the cloud's Delaunay
+  crust, as ``cloud_normals = "crust"`` (the default) does before a run
+  (:func:`soam_core.crust.crust_refined`; a closed cloud's caps are not added here), the
+  share of points that took the crust's own normal, and the crust's time.
 
 The mesh's vertex normals are a reference, not the truth: at a sharp CAD crease a vertex
 normal is the bisector of the faces, and an estimate that takes one face's normal there
@@ -44,10 +48,18 @@ def measure(path: Path) -> dict:
     flipped = min(float(np.mean(d < 0)), float(np.mean(d > 0)))
     bad = np.abs(d) < np.cos(np.radians(30.0))
     gap = facing_neighbour(mesh.points, mesh.normals)
+    t = time.perf_counter()
+    crusted = cloud.crusted()
+    dt_crust = time.perf_counter() - t
+    dc = (crusted.normals * mesh.normals).sum(1)
     return {"mesh": path.stem, "points": cloud.n_points, "flipped": flipped,
             "off30": float(np.mean(bad)),
             "off_at_gaps": float(np.mean(gap[bad])) if bad.any() else 0.0,
-            "at_gaps": float(np.mean(gap)), "seconds": dt}
+            "at_gaps": float(np.mean(gap)), "seconds": dt,
+            "crust_flipped": min(float(np.mean(dc < 0)), float(np.mean(dc > 0))),
+            "crust_off30": float(np.mean(np.abs(dc) < np.cos(np.radians(30.0)))),
+            "crust_share": (cloud.crust_info or {}).get("crust_normals", 0) / cloud.n_points,
+            "crust_seconds": dt_crust}
 
 
 def facing_neighbour(P: np.ndarray, N: np.ndarray, k: int = 16, cos: float = -0.3) -> np.ndarray:
@@ -83,7 +95,8 @@ def main(argv=None) -> int:
         print(f"{folder}: no meshes")
         return 1
     print(f"# estimated normals of bare clouds against their meshes' vertex normals ({folder})")
-    print(f"{'mesh':16} {'points':>7} {'flipped':>8} {'off 30°':>8} {'at gaps':>11} {'seconds':>8}")
+    print(f"{'mesh':16} {'points':>7} {'flipped':>8} {'off 30°':>8} {'at gaps':>11} {'seconds':>8}"
+          f"   crust: {'flipped':>8} {'off 30°':>8} {'its own':>8} {'seconds':>8}")
     rows = []
     for name in names:
         path = folder / f"{name}.ply"
@@ -94,12 +107,21 @@ def main(argv=None) -> int:
         rows.append(r)
         gaps = f"{100 * r['off_at_gaps']:.0f}/{100 * r['at_gaps']:.0f}%"
         print(f"{r['mesh']:16} {r['points']:7,} {100 * r['flipped']:7.2f}% {100 * r['off30']:7.2f}% "
-              f"{gaps:>11} {r['seconds']:8.2f}", flush=True)
+              f"{gaps:>11} {r['seconds']:8.2f}          {100 * r['crust_flipped']:7.2f}% "
+              f"{100 * r['crust_off30']:7.2f}% {100 * r['crust_share']:7.1f}% "
+              f"{r['crust_seconds']:8.2f}", flush=True)
     if rows:
         fl = [r["flipped"] for r in rows]
         print(f"# {len(rows)} clouds: median flipped {100 * statistics.median(fl):.2f} %, "
               f"mean {100 * statistics.mean(fl):.2f} %; over 1 %: {sum(f > 0.01 for f in fl)}, "
               f"over 5 %: {sum(f > 0.05 for f in fl)}")
+        for key, what in (("off30", "fitted"), ("crust_off30", "refined by the crust")):
+            v = [r[key] for r in rows]
+            print(f"# more than 30° off, {what}: median {100 * statistics.median(v):.2f} %, "
+                  f"mean {100 * statistics.mean(v):.2f} %")
+        fl = [r["crust_flipped"] for r in rows]
+        print(f"# flipped, refined by the crust: median {100 * statistics.median(fl):.2f} %, "
+              f"mean {100 * statistics.mean(fl):.2f} %")
         off = [r["off_at_gaps"] for r in rows if r["off30"] > 0]
         allg = [r["at_gaps"] for r in rows]
         if off:
