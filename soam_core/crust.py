@@ -28,7 +28,8 @@ on the surface (a part thinner than the spacing, a gap narrower than it) the cru
 or cuts, and its triangles there are large or meet at an edge more than twice.  So a point
 keeps the crust's normal only where the crust about it is a disk of small triangles
 (:data:`SMALL_EDGE` times the local spacing), and elsewhere the fitted direction, with the
-sign that agrees with the crust's there.  README, Known limitations, has the measurements.
+sign that agrees with the crust's there.  README, Defaults that read the input, has the
+measurements.
 """
 
 from __future__ import annotations
