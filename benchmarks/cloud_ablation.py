@@ -79,18 +79,6 @@ def worst_replaced(est: np.ndarray, ref: np.ndarray,
     return np.ascontiguousarray(out)
 
 
-def _circumcentres(P: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The circumcentres of the tetrahedra ``P[T]``, and which are not flat."""
-    a = P[T[:, 0]]
-    E = P[T[:, 1:]] - a[:, None, :]  # (m, 3, 3): the edges from the first corner
-    rhs = 0.5 * (E * E).sum(-1)
-    det = np.linalg.det(E)
-    ok = np.abs(det) > 1e-12 * np.abs(E).max(axis=(1, 2)) ** 3
-    C = np.full(a.shape, np.nan)
-    C[ok] = a[ok] + np.linalg.solve(E[ok], rhs[ok][..., None])[..., 0]
-    return C, ok
-
-
 def cocone_faces(P: np.ndarray, N: np.ndarray, degrees: float = COCONE_DEGREES) -> np.ndarray:
     """(f, 3) the cocone triangles of the points ``P`` with axes ``N`` (signs aside).
 
@@ -102,9 +90,11 @@ def cocone_faces(P: np.ndarray, N: np.ndarray, degrees: float = COCONE_DEGREES) 
     one."""
     from scipy.spatial import Delaunay
 
+    from soam_core.crust import circumspheres, face_normals_away
+
     D = Delaunay(P)
     T, NB = D.simplices, D.neighbors
-    C, ok = _circumcentres(P, T)
+    C, _, ok = circumspheres(P, T)  # a flat one's centre is never read: it is not kept
     s = np.sin(np.radians(degrees))
 
     def side(vec, n):  # +1 / -1: in the cone along +n / -n; 0: in the cocone
@@ -121,8 +111,7 @@ def cocone_faces(P: np.ndarray, N: np.ndarray, degrees: float = COCONE_DEGREES) 
         hull = t2 < 0
         t2c = np.maximum(t2, 0)
         # a hull triangle's Voronoi edge is a ray away from the tetrahedron's fourth corner
-        fn = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
-        fn *= np.where((fn * (P[T[t1, i]] - P[F[:, 0]])).sum(1) > 0, -1.0, 1.0)[:, None]
+        fn = face_normals_away(P, F, P[T[t1, i]])[0]
         keep = ok[t1] & (hull | ok[t2c])
         for v in range(3):
             p, n = P[F[:, v]], N[F[:, v]]

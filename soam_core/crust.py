@@ -45,8 +45,10 @@ class CrustError(RuntimeError):
     """The crust could not be made (flat or degenerate points, no convergence)."""
 
 
-def _circumspheres(P: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centres, radii and which tetrahedra ``P[T]`` are not flat."""
+def circumspheres(P: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, radii and which tetrahedra ``P[T]`` are not flat (a flat one gets its
+    corners' centroid and ten times the largest radius).  Raises :class:`CrustError` when
+    every one is flat."""
     a = P[T[:, 0]]
     E = P[T[:, 1:]] - a[:, None, :]
     rhs = 0.5 * (E * E).sum(-1)
@@ -62,7 +64,7 @@ def _circumspheres(P: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return C, r, ok
 
 
-def _face_normals_out(P, F, apex):
+def face_normals_away(P, F, apex):
     """Normals of the triangles ``F`` (unnormalised), turned away from ``apex``."""
     fn = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
     toward = (fn * (apex - P[F[:, 0]])).sum(1) > 0
@@ -87,7 +89,7 @@ def delaunay_crust(P: np.ndarray) -> np.ndarray:
         raise CrustError(f"no Delaunay tetrahedralisation ({str(e).splitlines()[0]})") from None
     T, NB = D.simplices, D.neighbors
     m = len(T)
-    C, r, _ = _circumspheres(P, T)
+    C, r, _ = circumspheres(P, T)
     rows, cols, w = [], [], []
     for i in range(4):
         other = [j for j in range(4) if j != i]
@@ -100,7 +102,7 @@ def delaunay_crust(P: np.ndarray) -> np.ndarray:
         w += [np.clip((r[a] ** 2 + r[b] ** 2 - d2) / (2.0 * r[a] * r[b]), -1.0, 1.0)]
         h = np.flatnonzero(nb < 0)  # a hull triangle: the outside beyond its plane
         F = T[h][:, other]
-        fn, _ = _face_normals_out(P, F, P[T[h, i]])
+        fn, _ = face_normals_away(P, F, P[T[h, i]])
         fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
         rows += [h]
         cols += [np.full(len(h), m)]
@@ -124,7 +126,7 @@ def delaunay_crust(P: np.ndarray) -> np.ndarray:
         nb = NB[:, i]
         sel = inside & ~np.where(nb < 0, False, inside[np.maximum(nb, 0)])
         F = T[sel][:, [j for j in range(4) if j != i]]
-        _, toward = _face_normals_out(P, F, P[T[sel, i]])
+        _, toward = face_normals_away(P, F, P[T[sel, i]])
         F[toward] = F[toward][:, [0, 2, 1]]  # so that the right-hand normal points out
         out.append(F)
     return np.ascontiguousarray(np.vstack(out), dtype=np.int64)
@@ -137,13 +139,10 @@ def crust_normals(P: np.ndarray, F: np.ndarray, spacing: np.ndarray,
     triangle at it has its longest edge at most ``small_edge`` times the least ``spacing``
     of its corners, every crust edge at it lies in exactly two triangles, and it has as
     many triangles as neighbours (one fan, not two meeting at the point)."""
+    from .lfs import vertex_normals
+
     n = len(P)
-    fn = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
-    N = np.zeros((n, 3))
-    for k in range(3):
-        np.add.at(N, F[:, k], fn)
-    ln = np.linalg.norm(N, axis=1, keepdims=True)
-    N = np.divide(N, ln, out=np.zeros_like(N), where=ln > 0)
+    N = vertex_normals(P, F)
     longest = np.max([np.linalg.norm(P[F[:, a]] - P[F[:, b]], axis=1)
                       for a, b in ((0, 1), (1, 2), (2, 0))], axis=0)
     big = longest > small_edge * spacing[F].min(1)

@@ -18,7 +18,7 @@ from . import _kernels as K
 from .model import SOAM, floor_lift
 from .params import SOAMParams
 from .snapshot import Snapshot
-from .sources import NOISY_SCATTER, Source  # noqa: F401  (NOISY_SCATTER: the diagnosis)
+from .sources import NOISY_SCATTER, Source
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles, short_boundary_loops
 
@@ -198,8 +198,6 @@ def _undersampled_cloud(source) -> dict | None:
         return None
     share = float(np.mean(thin))
     return {"share": round(share, 3)} if share > UNDERSAMPLED_SHARE else None
-
-
 
 
 def _noisy_cloud(source) -> dict | None:

@@ -276,15 +276,23 @@ class PointSetSource(Source):
             self.sign_flips = flips
             self._repaired = self
             if flips:
-                import copy
-
-                c = copy.copy(self)
-                c.normals = np.ascontiguousarray(N)
-                c._view, c._given_normals, c._osc, c._area_cdf, c._thin = \
-                    (0.0, 0.0), None, None, None, None
-                c._capped, c._repaired = None, c
+                c = self._with_normals(N)
+                c._repaired = c
                 self._repaired = c
         return self._repaired
+
+    def _with_normals(self, N: np.ndarray) -> PointSetSource:
+        """A copy of this cloud with the normals ``N``, and everything made from the
+        normals (smoothing, osculating fits, area weights, the 1-sample test, caps,
+        repairs) to be made again from them."""
+        import copy
+
+        c = copy.copy(self)
+        c.normals = np.ascontiguousarray(N)
+        c._view, c._given_normals, c._osc, c._area_cdf, c._thin = \
+            (0.0, 0.0), None, None, None, None
+        c._capped, c._repaired = None, None
+        return c
 
     #: what :meth:`crusted` did: the crust's triangles, how many points took its normal
     #: and how many fitted ones it turned; or why there is no crust
@@ -321,13 +329,8 @@ class PointSetSource(Source):
             except CrustError as e:
                 self.crust_info = {"none": str(e)}
                 return self
-            import copy
-
-            c = copy.copy(self)
-            c.normals = N
-            c._view, c._given_normals, c._osc, c._area_cdf, c._thin = \
-                (0.0, 0.0), None, None, None, None
-            c._capped, c._repaired, c._crusted, c.sign_flips = None, None, c, None
+            c = self._with_normals(N)
+            c._crusted, c.sign_flips = c, None
             self._crusted = c
         return self._crusted
 
