@@ -40,6 +40,18 @@ import numpy as np
 #: least local spacing of its corners (the radius of the ball of 6 nearest samples)
 SMALL_EDGE = 1.5
 
+#: a sample of a surface has about 6-7 Delaunay tetrahedra per point (the 48 development
+#: clouds 6.2-7.5; linear in the number of points, Attali and Boissonnat 2004), while
+#: points along a curve can have quadratically many (3,000 points of a trefoil
+#: knot, 326 per point): above this many per point the cloud is not taken for a sampled
+#: surface, and it gets no crust
+MAX_TETS_PER_POINT = 20
+
+#: restarts of the Lanczos iteration for the labels (ARPACK's ``maxiter``, about 19 products
+#: each): the development clouds need at most about 40 (camel: 751 products), so this
+#: bounds the time a degenerate cloud can take, and such a cloud gets no crust
+MAX_RESTARTS = 1000
+
 
 class CrustError(RuntimeError):
     """The crust could not be made (flat or degenerate points, no convergence)."""
@@ -89,6 +101,10 @@ def delaunay_crust(P: np.ndarray) -> np.ndarray:
         raise CrustError(f"no Delaunay tetrahedralisation ({str(e).splitlines()[0]})") from None
     T, NB = D.simplices, D.neighbors
     m = len(T)
+    if m > MAX_TETS_PER_POINT * len(P):
+        raise CrustError(f"{m / len(P):.0f} Delaunay tetrahedra per point, more than "
+                         f"{MAX_TETS_PER_POINT}: the points are not a sample of a surface "
+                         "(points along a curve give this)")
     C, r, _ = circumspheres(P, T)
     rows, cols, w = [], [], []
     for i in range(4):
@@ -114,7 +130,7 @@ def delaunay_crust(P: np.ndarray) -> np.ndarray:
     dinv = diags(1.0 / np.sqrt(np.maximum(deg, 1e-12)))
     try:
         _, v = eigsh(dinv @ W @ dinv, k=1, which="LA", v0=np.ones(m + 1), tol=1e-6,
-                     maxiter=20000)
+                     maxiter=MAX_RESTARTS)
     except ArpackError:
         raise CrustError("the inside/outside labelling did not converge") from None
     x = v[:, 0]

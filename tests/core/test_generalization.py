@@ -1292,6 +1292,40 @@ def test_a_flat_cloud_has_no_crust_and_keeps_its_fitted_normals():
     assert src.describe()["crust"] == src.crust_info
 
 
+def test_points_along_a_curve_get_no_crust_and_keep_their_fitted_normals():
+    """The Delaunay tetrahedra of points along a space curve grow quadratically in number
+    (400 points of a trefoil knot: about 50 per point, 3,000 of them 326, and the labels
+    took minutes), where a surface's sample has 6-7 per point: such a cloud read as a
+    surface is refused a crust up front and keeps its fitted normals."""
+    from soam_core import crust
+    from soam_core.crust import CrustError, delaunay_crust
+
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    P = 30 * np.stack([np.sin(t) + 2 * np.sin(2 * t), np.cos(t) - 2 * np.cos(2 * t),
+                       -np.sin(3 * t)], axis=1)
+    with pytest.raises(CrustError, match="tetrahedra per point"):
+        delaunay_crust(P)
+    src = PointSetSource(P, estimate_normals=True)
+    assert src.crusted() is src and "tetrahedra per point" in src.crust_info["none"]
+    # a sphere's sample is well within the bound, and gets its crust
+    sphere = _fibonacci_sphere()
+    assert len(delaunay_crust(sphere)) > 0 and crust.MAX_TETS_PER_POINT == 20
+
+
+def test_a_labelling_that_does_not_converge_in_its_restarts_gives_no_crust(data_dir, monkeypatch):
+    """The labels' eigen-solve is bounded (MAX_RESTARTS): one that does not converge within
+    it is a CrustError, so the cloud keeps its fitted normals instead of waiting."""
+    from soam_core import crust
+
+    cloud = load_input(str(data_dir / "screwdriver.ply"), sampling="cloud")
+    monkeypatch.setattr(crust, "MAX_RESTARTS", 1)
+    with pytest.raises(crust.CrustError, match="did not converge"):
+        crust.delaunay_crust(cloud.points)
+    assert cloud.crusted() is cloud and "did not converge" in cloud.crust_info["none"]
+    monkeypatch.undo()
+    assert len(crust.delaunay_crust(cloud.points)) > 0
+
+
 def test_the_crust_is_the_same_every_time(data_dir):
     from soam_core.crust import crust_refined
 
