@@ -40,8 +40,8 @@ import numpy as np
 #: least local spacing of its corners (the radius of the ball of 6 nearest samples)
 SMALL_EDGE = 1.5
 
-#: a sample of a surface has about 6-7 Delaunay tetrahedra per point (the 48 development
-#: clouds 6.2-7.5; linear in the number of points, Attali and Boissonnat 2004), while
+#: a sample of a surface has about 5-8 Delaunay tetrahedra per point (the 48 development
+#: clouds 5.1-7.6; linear in the number of points, Attali and Boissonnat 2004), while
 #: points along a curve can have quadratically many (3,000 points of a trefoil
 #: knot, 326 per point): above this many per point the cloud is not taken for a sampled
 #: surface, and it gets no crust

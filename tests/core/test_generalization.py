@@ -1295,7 +1295,7 @@ def test_a_flat_cloud_has_no_crust_and_keeps_its_fitted_normals():
 def test_points_along_a_curve_get_no_crust_and_keep_their_fitted_normals():
     """The Delaunay tetrahedra of points along a space curve grow quadratically in number
     (400 points of a trefoil knot: about 50 per point, 3,000 of them 326, and the labels
-    took minutes), where a surface's sample has 6-7 per point: such a cloud read as a
+    took minutes), where a surface's sample has 5-8 per point: such a cloud read as a
     surface is refused a crust up front and keeps its fitted normals."""
     from soam_core import crust
     from soam_core.crust import CrustError, delaunay_crust
