@@ -197,6 +197,10 @@ MUTANTS = [
      "a fitted normal kept where the crust is no disk keeps its own sign"),
     ("CR7", S, "            if self.scatter() > CRUST_MAX_SCATTER:", "            if False:",
      "a noisy scan gets a crust"),
+    ("CR8", CR, "    if m > MAX_TETS_PER_POINT * len(P):", "    if False:",
+     "points along a curve get a crust (and take minutes)"),
+    ("CR9", CR, "maxiter=MAX_RESTARTS)", "maxiter=20000)",
+     "the labels' eigen-solve runs unbounded again"),
     # ---- params
     ("P1", P,
      "                    if not isinstance(v, bool):\n                        raise",
