@@ -210,6 +210,30 @@ def _noisy_cloud(source) -> dict | None:
     return {"scatter": round(r, 3)} if r > NOISY_SCATTER else None
 
 
+#: a surface run whose network has at least this many units, all on a curve (no
+#: triangle, at most two neighbours each), through the last quarter of the run, is told
+#: that its input may be a curve
+CURVE_MIN_UNITS = 10
+
+
+def _curve_network(snapshot: Snapshot, history: list) -> dict | None:
+    """For a surface run: its unit and edge counts when the network is a curve (no
+    triangle, no unit with more than two neighbours, at least :data:`CURVE_MIN_UNITS`
+    units) and has been through the last quarter of the run; None otherwise.  A curve's
+    sample run as a surface grows a cycle of CONNECTED units, whose symptom (holes) would
+    otherwise blame the density."""
+    if snapshot.params.dim != 2 or snapshot.n_units < CURVE_MIN_UNITS \
+            or len(snapshot.triangles) or len(history) < 4:
+        return None
+    degree = np.bincount(np.asarray(snapshot.edges).ravel(), minlength=snapshot.n_units)
+    if degree.max(initial=0) > 2:
+        return None
+    tail = history[-max(1, len(history) // 4):]
+    if any(int(h[1][UnitState.PATCH]) or int(h[1][UnitState.DISK]) for h in tail):
+        return None  # a disk somewhere in the last quarter: it has been a surface
+    return {"units": snapshot.n_units, "edges": int(len(snapshot.edges))}
+
+
 def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
     """Which of the paper's failure symptoms (§V.D) a run that did not converge shows;
     with the run's ``source``, also whether a cloud's estimated normals are to blame."""
@@ -276,6 +300,12 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
         symptom = (symptom[0], symptom[1] + (
             f"; the cloud's points scatter about their surface by {noisy['scatter']:.2f} of "
             "their spacing, as a noisy scan's do"))
+    curve = _curve_network(snapshot, history)
+    if curve:
+        symptom = (symptom[0], symptom[1] + (
+            f"; but the network is a curve, not a surface: its {curve['units']} units make "
+            f"{curve['edges']} edges, no triangle, and none has more than two neighbours, so "
+            "the input may be a curve"))
     blame = _unreliable_normals(snapshot, where_mask, source) if symptom[0] in ("a", "b") \
         else None
     if blame:
@@ -290,6 +320,7 @@ def diagnose(snapshot: Snapshot, history: list, source=None) -> dict:
         "normals_unreliable": blame,
         "undersampled": thin,
         "noisy": noisy,
+        "curve": curve,
         "persistent_states": pers,
         "unstable_units": int((~np.isin(st, np.array(done, dtype=np.int8))).sum()),
         "where": {
@@ -337,6 +368,9 @@ def finish(model: SOAM, source: Source, params: SOAMParams, *, seed=0, seconds=0
                    "scanners and photogrammetry tools write them), or the mesh if there is one")
             if res.diagnosis["undersampled"]:
                 fix += ", or scan its thin parts more densely (a spacing below their thickness)"
+            remedy = f"{fix}; otherwise {remedy}" if remedy else fix
+        if res.diagnosis["curve"]:
+            fix = "if the input is a curve, run it as one: --dim 1"
             remedy = f"{fix}; otherwise {remedy}" if remedy else fix
         if res.diagnosis["noisy"] and not params.sign_repair:
             fix = ("turn the normals of its outliers, whose signs the orientation gets "

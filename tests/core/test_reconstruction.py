@@ -54,7 +54,8 @@ def test_helix_as_a_surface_never_converges():
     """[P09] Fig. 1: told k = 2, the curve's network is one cycle whose units each
     see two unconnected neighbours: no unit gets past CONNECTED (a hole, for a
     surface; holes refine, so it keeps growing), there is no triangle, and the
-    run reports persistent holes."""
+    run reports persistent holes, with the cause the network shows: it is a curve, so the
+    input may be one, to be run with --dim 1 (not a matter of density)."""
     src = load_input("helix")
     r = run(src, preset("default").replace(dim=2), seed=1, max_signals=200_000)
     snap = r.snapshot
@@ -67,7 +68,9 @@ def test_helix_as_a_surface_never_converges():
     assert np.all(deg == 2) and len(snap.edges) == snap.n_units  # one cycle
     assert r.topology.n_components == 1
     assert r.diagnosis["symptom"] == "a" and r.diagnosis["where"]["units"] == n_conn
-    assert "remedy" not in r.diagnosis  # fresh samples: not a matter of density
+    assert r.diagnosis["curve"] == {"units": snap.n_units, "edges": snap.n_units}
+    assert "the network is a curve" in r.diagnosis["explanation"]
+    assert r.diagnosis["remedy"] == "if the input is a curve, run it as one: --dim 1"
 
 
 def test_klein_bottle_in_r3_does_not_converge():
@@ -76,6 +79,7 @@ def test_klein_bottle_in_r3_does_not_converge():
     rep = r.report()
     assert not rep["converged"]
     d = rep["diagnosis"]
+    assert d["curve"] is None  # it has triangles: a surface, if not a manifold one
     # at 1.5 M signals it is still growing along the self-intersection (about 12 %
     # in the last quarter): the diagnosis says so, and names the persistent singular units
     assert d["symptom"] == "refining"
