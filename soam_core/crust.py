@@ -156,6 +156,7 @@ def crust_normals(P: np.ndarray, F: np.ndarray, spacing: np.ndarray,
     of its corners, every crust edge at it lies in exactly two triangles, and it has as
     many triangles as neighbours (one fan, not two meeting at the point)."""
     from .lfs import vertex_normals
+    from .topology import _edge_incidence
 
     n = len(P)
     N = vertex_normals(P, F)
@@ -164,8 +165,8 @@ def crust_normals(P: np.ndarray, F: np.ndarray, spacing: np.ndarray,
     big = longest > small_edge * spacing[F].min(1)
     bad = np.zeros(n, dtype=bool)
     bad[F[big].ravel()] = True
-    E = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    edges, count = np.unique(E, axis=0, return_counts=True)
+    edges, eid, _ = _edge_incidence(F)
+    count = np.bincount(eid, minlength=len(edges))
     bad[edges[count != 2].ravel()] = True
     faces_at = np.bincount(F.ravel(), minlength=n)
     nbrs_at = np.bincount(edges.ravel(), minlength=n)

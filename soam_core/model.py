@@ -134,7 +134,7 @@ class SOAM:
         stable (and held for ``params.convergence_hold`` signals) or
         ``max_signals`` were used.
         """
-        from .sources import PointSetSource
+        from .sources import PointSetSource, drawn_source
 
         self.reset()
         X = self._check_X(X, first=True)
@@ -142,12 +142,8 @@ class SOAM:
         src = PointSetSource(self._to_working(X), dim_hint=p.dim, lfs=lfs, normalise=False,
                              estimate_normals=p.cloud_normals != "none")
         self.lift_override = floor_lift(src, p)
-        if p.cloud_caps and not self.has_boundary:
-            src = src.capped()  # a closed surface's unsampled flat faces filled
-        if p.cloud_normals == "crust":
-            src = src.crusted()  # the fitted normals refined by the cloud's crust
-        if p.sign_repair:
-            src = src.sign_repaired()  # a noisy scan's lone flipped normals turned
+        # no normals are given here, so none are left out: never bare
+        src = drawn_source(src, p, has_boundary=self.has_boundary)
         rng = self._rng()
         done = 0
         while done < max_signals:

@@ -18,7 +18,7 @@ from . import _kernels as K
 from .model import SOAM, floor_lift
 from .params import SOAMParams
 from .snapshot import Snapshot
-from .sources import NOISY_SCATTER, Source
+from .sources import NOISY_SCATTER, Source, drawn_source
 from .states import STATE_NAMES, UnitState
 from .topology import Topology, analyse, homeomorphic, orient_triangles, short_boundary_loops
 
@@ -426,12 +426,7 @@ def feed(model: SOAM, source: Source, n: int, rng: np.random.Generator, *,
     with everything the source knows about them (LFS, spacing, normals)."""
     p = model.params_
     bare = _normals_off(source, p)
-    if p.cloud_caps and not bare and not model.has_boundary and hasattr(source, "capped"):
-        source = source.capped()  # a closed cloud's unsampled flat faces filled
-    if p.cloud_normals == "crust" and hasattr(source, "crusted"):
-        source = source.crusted()  # the fitted normals refined by the cloud's crust
-    if p.sign_repair and not bare and hasattr(source, "sign_repaired"):
-        source = source.sign_repaired()  # a noisy scan's lone flipped normals turned
+    source = drawn_source(source, p, has_boundary=model.has_boundary, bare=bare)
     X, L, S, N = source.sample_full(n, rng, jitter=p.sample_jitter,
                                     weighted=p.sample_weights == "area",
                                     spread=p.normal_spread if p.normal_lift > 0 else 0.0,

@@ -798,6 +798,22 @@ class PointSetSource(Source):
         return self.points[np.sort(idx)]
 
 
+def drawn_source(source: Source, params, *, has_boundary: bool, bare: bool = False) -> Source:
+    """The source a run's signals are drawn from, given its ``params``: a closed cloud's
+    unsampled flat faces filled (``cloud_caps``, not on an input with boundary), its
+    fitted normals refined by its crust (``cloud_normals = "crust"``), and a noisy scan's
+    lone flipped normals turned (``sign_repair``); neither caps nor repair for a cloud
+    whose normals are left out of the run (``bare``).  Each step is made once per source
+    and kept, so calling this per batch costs nothing after the first."""
+    if params.cloud_caps and not bare and not has_boundary and hasattr(source, "capped"):
+        source = source.capped()  # a closed cloud's unsampled flat faces filled
+    if params.cloud_normals == "crust" and hasattr(source, "crusted"):
+        source = source.crusted()  # the fitted normals refined by the cloud's crust
+    if params.sign_repair and not bare and hasattr(source, "sign_repaired"):
+        source = source.sign_repaired()  # a noisy scan's lone flipped normals turned
+    return source
+
+
 def _triangle_weights(rng: np.random.Generator, n: int) -> np.ndarray:
     """(n, 3) barycentric weights of points uniform in a triangle (two draws each)."""
     r1 = np.sqrt(rng.random(n))[:, None]
